@@ -1,0 +1,17 @@
+"""lines3d: line drawings of triangle meshes.
+
+>>> import lines3d
+>>> mesh = lines3d.examples.mesh("vase")
+>>> cam = lines3d.Camera.fit(mesh, direction=(0.3, 0.5, 1.0))
+>>> drawing = lines3d.extract(mesh, cam, lines=["contours", "creases", "boundaries"])
+>>> svg = drawing.svg()
+"""
+from . import examples
+from .camera import Camera
+from .drawing import DEFAULTS, Drawing, extract, kinds
+from .errors import CameraError, Lines3dError, MeshError, MeshFileError, OptionError, OutputError
+from .mesh import Mesh, load
+
+__version__ = "0.1.0"
+__all__ = ["Camera", "Drawing", "Mesh", "load", "extract", "kinds", "examples", "DEFAULTS",
+           "Lines3dError", "MeshError", "MeshFileError", "CameraError", "OptionError", "OutputError"]

@@ -1,0 +1,131 @@
+"""Chaining: segments -> polylines, joined exactly where endpoint keys match."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .isolines import Segments
+
+
+@dataclass
+class Polylines:
+    """Ragged polylines: one point array and offsets.
+
+    points : (N, 3) float        all points, polyline after polyline
+    offsets : (P + 1,) int       polyline i is points[offsets[i]:offsets[i + 1]]
+    attrs : dict of (N,) float   per-point attributes (e.g. ``strength``, ``depth``)
+    closed : (P,) bool           loops repeat their first point at the end
+    """
+
+    points: np.ndarray
+    offsets: np.ndarray
+    attrs: dict = field(default_factory=dict)
+    closed: np.ndarray = None
+
+    def __post_init__(self):
+        if self.closed is None:
+            self.closed = np.zeros(len(self.offsets) - 1, bool)
+
+    def __len__(self):
+        return len(self.offsets) - 1
+
+    @classmethod
+    def empty(cls, names=()):
+        return cls(np.zeros((0, 3)), np.zeros(1, np.int64), {n: np.zeros(0) for n in names})
+
+    def split(self, values):
+        """List of per-polyline slices of a per-point array."""
+        return np.split(values, self.offsets[1:-1])
+
+    def lengths(self, points=None):
+        """(P,) length of each polyline (of ``points`` in place of ``self.points`` if given)."""
+        p = self.points if points is None else points
+        d = np.linalg.norm(np.diff(p, axis=0), axis=1) if len(p) > 1 else np.zeros(0)
+        seg_poly = np.searchsorted(self.offsets, np.arange(1, len(p)), side="right") - 1
+        inside = np.isin(np.arange(1, len(p)), self.offsets[1:-1], invert=True)
+        return np.bincount(seg_poly[inside], d[inside], minlength=len(self))
+
+    def select(self, mask):
+        """The polylines where ``mask`` (P,) is True."""
+        idx = np.flatnonzero(mask)
+        counts = np.diff(self.offsets)[idx]
+        take = np.concatenate([np.arange(self.offsets[i], self.offsets[i + 1]) for i in idx]) if len(idx) else \
+            np.zeros(0, np.int64)
+        return Polylines(self.points[take], np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
+                         {k: v[take] for k, v in self.attrs.items()}, self.closed[idx])
+
+    @staticmethod
+    def concatenate(parts):
+        parts = [p for p in parts if len(p)] or parts[:1]
+        if not parts:
+            return Polylines.empty()
+        shift = np.cumsum([0] + [len(p.points) for p in parts[:-1]])
+        offsets = np.concatenate([[0]] + [p.offsets[1:] + s for p, s in zip(parts, shift)])
+        names = set.intersection(*(set(p.attrs) for p in parts))
+        return Polylines(np.concatenate([p.points for p in parts]), offsets.astype(np.int64),
+                         {n: np.concatenate([p.attrs[n] for p in parts]) for n in sorted(names)},
+                         np.concatenate([p.closed for p in parts]))
+
+
+def chain(seg: Segments) -> Polylines:
+    """Join segments that share an endpoint key into polylines.
+
+    Keys shared by exactly two segment ends are joined; a key with one end or with
+    three or more ends (a junction) ends the polylines meeting there. Loops are
+    closed by repeating their first point.
+    """
+    s = len(seg)
+    if s == 0:
+        return Polylines.empty(seg.attrs)
+    keys = seg.keys.reshape(-1).copy()
+    free = keys < 0
+    keys[free] = keys.max() + 1 + np.arange(free.sum())
+    # a segment whose two ends share a key (zero length) would close on itself
+    degenerate = seg.keys[:, 0] == seg.keys[:, 1]
+    keys[np.repeat(degenerate, 2)] = keys.max() + 1 + np.arange(2 * degenerate.sum())
+    _, node = np.unique(keys, return_inverse=True)
+    node = node.reshape(-1)
+    degree = np.bincount(node)
+    order = np.argsort(node, kind="stable")
+    first = np.searchsorted(node[order], np.arange(len(degree)))
+    partner = np.full(2 * s, -1, np.int64)
+    pair = np.flatnonzero(degree == 2)
+    a, b = order[first[pair]], order[first[pair] + 1]
+    partner[a], partner[b] = b, a
+    ends = _walk(partner, s)
+    # ends: list of (entry-end sequence, closed)
+    pts = seg.points.reshape(-1, 3)
+    attrs = {k: v.reshape(-1) for k, v in seg.attrs.items()}
+    take, offsets, closed = [], [0], []
+    for path, is_closed in ends:
+        path = np.asarray(path, np.int64)
+        idx = np.concatenate([path[:1], path ^ 1])
+        take.append(idx)
+        offsets.append(offsets[-1] + len(idx))
+        closed.append(is_closed)
+    take = np.concatenate(take)
+    return Polylines(pts[take], np.asarray(offsets, np.int64), {k: v[take] for k, v in attrs.items()},
+                     np.asarray(closed, bool))
+
+
+def _walk(partner, s):
+    """Follow partner links from each open end, then around the remaining loops."""
+    partner = partner.tolist()
+    visited = [False] * s
+    paths = []
+    starts = [e for e in range(2 * s) if partner[e] < 0]
+    for closed_pass, candidates in ((False, starts), (True, range(0, 2 * s, 2))):
+        for e in candidates:
+            if visited[e >> 1]:
+                continue
+            path = []
+            while True:
+                visited[e >> 1] = True
+                path.append(e)
+                nxt = partner[e ^ 1]
+                if nxt < 0 or visited[nxt >> 1]:
+                    break
+                e = nxt
+            paths.append((path, closed_pass))
+    return paths

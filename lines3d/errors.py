@@ -1,0 +1,29 @@
+"""Typed errors raised at the public boundary of lines3d.
+
+Every error a user can cause is a ``Lines3dError`` and, since all of them are
+about bad values, also a ``ValueError``.
+"""
+
+
+class Lines3dError(ValueError):
+    """Base class of every error lines3d raises for bad input."""
+
+
+class MeshError(Lines3dError):
+    """The vertex or face arrays (or a mesh file) are not a usable triangle mesh."""
+
+
+class MeshFileError(MeshError):
+    """A mesh file is missing, unreadable or not a mesh."""
+
+
+class CameraError(Lines3dError):
+    """Camera parameters do not define a view."""
+
+
+class OptionError(Lines3dError):
+    """An extraction or output option is unknown or out of range."""
+
+
+class OutputError(Lines3dError):
+    """An output path cannot be written."""

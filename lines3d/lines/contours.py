@@ -1,0 +1,27 @@
+"""Occluding contours: where the surface turns away from the eye (n . v = 0)."""
+import numpy as np
+
+from ..isolines import Segments, edge_segments, zero_crossings
+
+
+def contours(fields):
+    """The interpolated zero set of n.v on the smooth surface, plus silhouette creases.
+
+    Inside each smooth sector the contour is the zero set of per-vertex n.v
+    (per-vertex view vectors under perspective). Across a crease the normal
+    jumps, so the contour runs along the crease edge itself wherever one of its
+    faces is front-facing and the other back-facing. Keys: smooth edges for the
+    first part, vertex ids (offset past the smooth edges) for the second.
+    """
+    s = fields.surface
+    smooth = zero_crossings(s.vertices, s.faces, s.face_edges, fields.ndotv,
+                            attrs={"strength": np.ones(len(s.vertices))})
+    m = fields.mesh
+    facing = fields.face_facing
+    f1, f2 = m.edge_faces[:, 0], m.edge_faces[:, 1]
+    crease = m.crease_edges(fields.options["crease_angle"]) & (f2 >= 0)
+    sil = crease & (np.sign(facing[f1]) != np.sign(facing[np.maximum(f2, 0)]))
+    edges = edge_segments(m.vertices, m.edges, sil, {"strength": np.ones(len(sil))})
+    # a crease contour meets the smooth contour at a crease vertex, which the two key spaces
+    # do not share; that junction is left as two polyline ends.
+    return Segments.concatenate([smooth, edges], key_offsets=[0, len(s.edges)])

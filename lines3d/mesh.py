@@ -1,0 +1,295 @@
+"""The validated triangle mesh and its cached, view-independent fields."""
+from __future__ import annotations
+
+import os
+from functools import cached_property
+
+import numpy as np
+
+from .errors import MeshError, MeshFileError
+
+
+def _frozen(a):
+    a = np.ascontiguousarray(a)
+    a.flags.writeable = False
+    return a
+
+
+def _unit(x):
+    n = np.linalg.norm(x, axis=-1, keepdims=True)
+    return np.divide(x, n, out=np.zeros_like(x), where=n > 0)
+
+
+class SmoothSurface:
+    """The mesh cut open along its creases: corners of one smooth sector share a vertex.
+
+    Attributes
+    ----------
+    faces : (m, 3) int        corner -> smooth-vertex index
+    parent : (ns,) int        smooth vertex -> original vertex
+    vertices : (ns, 3) float  positions
+    normals : (ns, 3) float   area-weighted unit normals of each sector
+    edges : (es, 2) int       unique undirected edges of ``faces``
+    face_edges : (m, 3) int   edge of corners (k, k+1) of each face
+    """
+
+    def __init__(self, mesh: "Mesh", crease_edges):
+        m = len(mesh.faces)
+        corner = np.arange(3 * m).reshape(m, 3)
+        # two faces sharing a smooth manifold edge share its two end corners
+        keep = (mesh.edge_face_count == 2) & ~crease_edges
+        e = np.flatnonzero(keep)
+        f1, f2 = mesh.edge_faces[e, 0], mesh.edge_faces[e, 1]
+        links = []
+        for end in (0, 1):
+            v = mesh.edges[e, end]
+            c1 = corner[f1, np.argmax(mesh.faces[f1] == v[:, None], axis=1)]
+            c2 = corner[f2, np.argmax(mesh.faces[f2] == v[:, None], axis=1)]
+            links.append((c1, c2))
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        a = np.concatenate([l[0] for l in links])
+        b = np.concatenate([l[1] for l in links])
+        # corners of one original vertex only ever link to each other, so components never mix vertices
+        graph = coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(3 * m, 3 * m))
+        _, label = connected_components(graph, directed=False)
+        uniq, sid = np.unique(label, return_inverse=True)
+        self.faces = _frozen(sid.reshape(m, 3).astype(np.int64))
+        ns = len(uniq)
+        parent = np.empty(ns, np.int64)
+        parent[sid] = mesh.faces.reshape(-1)
+        self.parent = _frozen(parent)
+        self.vertices = _frozen(mesh.vertices[parent])
+        weighted = np.repeat(mesh.face_normals * mesh.face_areas[:, None], 3, axis=0)
+        acc = np.zeros((ns, 3))
+        np.add.at(acc, sid, weighted)
+        self.normals = _frozen(_unit(acc))
+        self.edges, self.face_edges, self.edge_face_count = (_frozen(x) for x in _edge_topology(self.faces))
+
+
+def _edge_topology(faces):
+    """Unique undirected edges (e, 2), face_edges (m, 3) for corners (k, k+1), faces per edge (e,)."""
+    half = np.stack([faces, np.roll(faces, -1, axis=1)], axis=-1).reshape(-1, 2)
+    key = np.sort(half, axis=1)
+    edges, inverse = np.unique(key, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    return edges, inverse.reshape(-1, 3), np.bincount(inverse, minlength=len(edges))
+
+
+class Mesh:
+    """A triangle mesh with cached view-independent fields.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float
+    faces : (m, 3) int
+        Vertex indices of each triangle, counter-clockwise seen from outside.
+
+    All arrays exposed are read-only. Derived fields are computed on first use
+    and cached: ``face_normals (m, 3)``, ``face_areas (m,)``, ``vertex_normals (n, 3)``,
+    ``edges (e, 2)``, ``face_edges (m, 3)``, ``edge_faces (e, 2)``, ``edge_face_count (e,)``,
+    ``dihedral_angles (e,)``.
+    """
+
+    def __init__(self, vertices, faces):
+        self.vertices, self.faces = _validate(vertices, faces)
+        self._cache = {}
+
+    def __repr__(self):
+        return f"Mesh({len(self.vertices)} vertices, {len(self.faces)} faces)"
+
+    # --- geometry -----------------------------------------------------------------
+    @cached_property
+    def _face_cross(self):
+        p = self.vertices[self.faces]
+        return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+
+    @cached_property
+    def face_normals(self):
+        """(m, 3) unit normals; zero for degenerate faces."""
+        return _frozen(_unit(self._face_cross))
+
+    @cached_property
+    def face_areas(self):
+        """(m,) triangle areas."""
+        return _frozen(0.5 * np.linalg.norm(self._face_cross, axis=1))
+
+    @cached_property
+    def vertex_normals(self):
+        """(n, 3) area-weighted unit vertex normals (zero for unreferenced vertices)."""
+        acc = np.zeros_like(self.vertices)
+        for k in range(3):
+            np.add.at(acc, self.faces[:, k], self._face_cross)
+        return _frozen(_unit(acc))
+
+    @cached_property
+    def referenced_vertices(self):
+        """(n,) bool: vertices used by at least one face."""
+        used = np.zeros(len(self.vertices), bool)
+        used[self.faces.reshape(-1)] = True
+        return _frozen(used)
+
+    @cached_property
+    def bounding_radius(self):
+        """Half the diagonal of the bounding box of the referenced vertices."""
+        V = self.vertices[self.referenced_vertices]
+        return float(0.5 * np.linalg.norm(V.max(0) - V.min(0)))
+
+    # --- topology -----------------------------------------------------------------
+    @cached_property
+    def _topology(self):
+        edges, face_edges, count = _edge_topology(self.faces)
+        order = np.argsort(face_edges.reshape(-1), kind="stable")
+        first = np.searchsorted(face_edges.reshape(-1)[order], np.arange(len(edges)))
+        edge_faces = np.full((len(edges), 2), -1, np.int64)
+        edge_faces[:, 0] = order[first] // 3
+        two = count >= 2
+        edge_faces[two, 1] = order[first[two] + 1] // 3
+        return _frozen(edges), _frozen(face_edges), _frozen(count), _frozen(edge_faces)
+
+    @property
+    def edges(self):
+        """(e, 2) unique undirected edges, sorted vertex pairs."""
+        return self._topology[0]
+
+    @property
+    def face_edges(self):
+        """(m, 3) edge index of the side from corner k to corner k+1."""
+        return self._topology[1]
+
+    @property
+    def edge_face_count(self):
+        """(e,) number of faces on each edge: 1 boundary, 2 manifold, 3+ non-manifold."""
+        return self._topology[2]
+
+    @property
+    def edge_faces(self):
+        """(e, 2) the first two faces on each edge, -1 where absent."""
+        return self._topology[3]
+
+    @cached_property
+    def mean_edge_length(self):
+        """Mean length of the unique edges."""
+        e = self.edges
+        return float(np.linalg.norm(self.vertices[e[:, 0]] - self.vertices[e[:, 1]], axis=1).mean())
+
+    @cached_property
+    def dihedral_angles(self):
+        """(e,) deviation angle arccos(n1 . n2) in radians across two-face edges, 0 elsewhere.
+
+        A neighbour with the opposite winding is flipped first, so inconsistent
+        orientation does not read as a fold.
+        """
+        f1, f2 = self.edge_faces[:, 0], self.edge_faces[:, 1]
+        two = f2 >= 0
+        n1 = self.face_normals[f1]
+        n2 = self.face_normals[np.where(two, f2, f1)]
+        flip = two & ~self._opposite_winding(f1, f2)
+        d = np.einsum("ij,ij->i", n1, n2)
+        d = np.where(flip, -d, d)
+        ok = two & (np.linalg.norm(n1, axis=1) > 0) & (np.linalg.norm(n2, axis=1) > 0)
+        return _frozen(np.where(ok, np.arccos(np.clip(d, -1.0, 1.0)), 0.0))
+
+    def _opposite_winding(self, f1, f2):
+        """(e,) True where the edge runs in opposite directions in faces f1 and f2 (consistent winding)."""
+        a = self.edges[:, 0]
+        def direction(f):
+            fk = self.faces[np.maximum(f, 0)]
+            k = np.argmax(fk == a[:, None], axis=1)
+            return fk[np.arange(len(f)), (k + 1) % 3] == self.edges[:, 1]
+        return direction(f1) != direction(f2)
+
+    def crease_edges(self, angle):
+        """(e,) bool: two-face edges whose dihedral deviation exceeds ``angle`` degrees."""
+        return self.dihedral_angles > np.radians(angle)
+
+    def boundary_edges(self):
+        """(e,) bool: edges with exactly one face."""
+        return self.edge_face_count == 1
+
+    def smooth_surface(self, crease_angle):
+        """The mesh split along creases sharper than ``crease_angle`` degrees (cached)."""
+        key = ("smooth", float(crease_angle))
+        if key not in self._cache:
+            self._cache[key] = SmoothSurface(self, self.crease_edges(crease_angle))
+        return self._cache[key]
+
+
+def _validate(vertices, faces):
+    try:
+        V = np.asarray(vertices)
+    except Exception as exc:  # ragged lists and the like
+        raise MeshError(f"vertices must be an (n, 3) array of numbers: {exc}") from None
+    try:
+        F = np.asarray(faces)
+    except Exception as exc:
+        raise MeshError(f"faces must be an (m, 3) array of integers: {exc}") from None
+    if V.ndim != 2 or V.shape[1] != 3 or not (np.issubdtype(V.dtype, np.number) and not np.iscomplexobj(V)):
+        raise MeshError(f"vertices must be (n, 3) real numbers, got shape {V.shape} {V.dtype}")
+    if F.ndim != 2 or F.shape[1] != 3:
+        raise MeshError(f"faces must be (m, 3) integers, got shape {F.shape} {F.dtype}")
+    if len(F) == 0:
+        raise MeshError("the mesh has no faces")
+    if np.issubdtype(F.dtype, np.floating):
+        if not np.all(np.isfinite(F)) or np.any(F != np.round(F)):
+            raise MeshError(f"faces must be integers, got non-integer values ({F.dtype})")
+    elif not (np.issubdtype(F.dtype, np.integer) or F.dtype == bool):
+        raise MeshError(f"faces must be (m, 3) integers, got {F.dtype}")
+    V = V.astype(np.float64)
+    bad = ~np.isfinite(V)
+    if bad.any():
+        row = int(np.argwhere(bad)[0, 0])
+        raise MeshError(f"vertex coordinates must be finite, vertex {row} is {V[row].tolist()}")
+    lo, hi = F.min(), F.max()
+    if lo < 0 or hi >= len(V):
+        raise MeshError(f"face indices must be in [0, {len(V) - 1}], got values in [{int(lo)}, {int(hi)}]")
+    return _frozen(V), _frozen(F.astype(np.int64))
+
+
+def as_mesh(obj) -> Mesh:
+    """A Mesh from a Mesh, a trimesh.Trimesh / Scene, or a (vertices, faces) pair."""
+    if isinstance(obj, Mesh):
+        return obj
+    mod = type(obj).__module__ or ""
+    if mod.startswith("trimesh"):
+        return _from_trimesh(obj)
+    if isinstance(obj, (tuple, list)) and len(obj) == 2:
+        return Mesh(*obj)
+    raise MeshError(f"expected a lines3d.Mesh, a trimesh.Trimesh or (vertices, faces), got {type(obj).__name__}")
+
+
+def _from_trimesh(obj) -> Mesh:
+    import trimesh
+
+    if isinstance(obj, trimesh.Scene):
+        geoms = obj.dump(concatenate=False) if hasattr(obj, "dump") else list(obj.geometry.values())
+        geoms = [g for g in geoms if isinstance(g, trimesh.Trimesh) and len(g.faces)]
+        if not geoms:
+            raise MeshError("the scene holds no triangle mesh")
+        obj = trimesh.util.concatenate(geoms)
+    if not isinstance(obj, trimesh.Trimesh):
+        raise MeshError(f"expected a triangle mesh, got a {type(obj).__name__}")
+    return Mesh(np.asarray(obj.vertices), np.asarray(obj.faces))
+
+
+def load(path) -> Mesh:
+    """Load a triangle mesh from any file format trimesh reads, keeping the vertex order."""
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise MeshFileError(f"mesh file not found: {path}")
+    if os.path.isdir(path):
+        raise MeshFileError(f"expected a mesh file, got a directory: {path}")
+    if os.path.getsize(path) == 0:
+        raise MeshFileError(f"mesh file is empty: {path}")
+    import trimesh
+
+    try:
+        obj = trimesh.load(path, process=False, force="mesh")
+    except Exception as exc:  # trimesh raises many kinds of errors for junk
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise MeshFileError(f"cannot read mesh file {path}: {msg}") from None
+    try:
+        return _from_trimesh(obj)
+    except MeshError as exc:
+        raise MeshFileError(f"cannot read mesh file {path}: {exc}") from None

@@ -1,0 +1,93 @@
+"""Polylines in the image: densify in screen space and split at visibility changes."""
+from __future__ import annotations
+
+import numpy as np
+
+from .chain import Polylines
+
+
+def _pair_mask(P: Polylines):
+    """(N - 1,) True where points i and i+1 belong to the same polyline."""
+    n = len(P.points)
+    ok = np.ones(max(n - 1, 0), bool)
+    starts = P.offsets[1:-1]
+    ok[starts[starts > 0] - 1] = False
+    return ok
+
+
+def densify(P: Polylines, pixels, step):
+    """Insert points so consecutive points are at most ``step`` pixels apart.
+
+    P : Polylines; pixels : (N, 2) image positions of ``P.points``; step : float px.
+    Attributes are interpolated linearly. Returns the new Polylines.
+    """
+    n = len(P.points)
+    if n < 2:
+        return P
+    same = _pair_mask(P)
+    seg_px = np.linalg.norm(np.diff(pixels, axis=0), axis=1)
+    seg_px = np.where(np.isfinite(seg_px), seg_px, 0.0)
+    pieces = np.where(same, np.maximum(np.ceil(seg_px / step), 1), 0).astype(np.int64)
+    count = np.append(np.maximum(pieces, 1), 1)  # points emitted for each input point
+    src = np.repeat(np.arange(n), count)
+    first = np.repeat(np.cumsum(count) - count, count)
+    j = np.arange(len(src)) - first
+    div = np.append(pieces, 0)[src]
+    t = np.where(div > 0, j / np.maximum(div, 1), 0.0)
+    nxt = np.minimum(src + 1, n - 1)
+    lerp = lambda a: a[src] + (t if a.ndim == 1 else t[:, None]) * (a[nxt] - a[src])
+    new_offsets = np.append(np.cumsum(count) - count, len(src))[P.offsets]
+    new_offsets[-1] = len(src)
+    return Polylines(lerp(P.points), new_offsets.astype(np.int64), {k: lerp(v) for k, v in P.attrs.items()},
+                     P.closed.copy())
+
+
+def split_runs(P: Polylines, label, min_run=2):
+    """Split polylines where the boolean per-point ``label`` changes.
+
+    Runs of fewer than ``min_run`` points between two runs of the other label are
+    flipped first (depth-buffer flicker). Neighbouring pieces share their end point.
+    Returns ``(pieces, piece_label)``: Polylines and (p,) bool.
+    """
+    label = np.asarray(label, bool).copy()
+    n = len(label)
+    if n == 0:
+        return P, np.zeros(0, bool)
+    poly = np.repeat(np.arange(len(P)), np.diff(P.offsets))
+    for _ in range(2):
+        start = np.ones(n, bool)
+        start[1:] = (label[1:] != label[:-1]) | (poly[1:] != poly[:-1])
+        run = np.cumsum(start) - 1
+        run_start = np.flatnonzero(start)
+        run_len = np.diff(np.append(run_start, n))
+        run_poly = poly[run_start]
+        prev_same = np.r_[False, run_poly[1:] == run_poly[:-1]]
+        next_same = np.r_[run_poly[1:] == run_poly[:-1], False]
+        flip = (run_len < min_run) & prev_same & next_same
+        label ^= flip[run]
+    start = np.ones(n, bool)
+    start[1:] = (label[1:] != label[:-1]) | (poly[1:] != poly[:-1])
+    run_start = np.flatnonzero(start)
+    run_end = np.append(run_start[1:], n)  # exclusive
+    run_poly = poly[run_start]
+    # extend each run to the first point of the next run of the same polyline
+    cont = np.r_[run_poly[1:] == run_poly[:-1], False]
+    run_end = run_end + cont
+    piece_closed = P.closed[run_poly] & ~np.isin(run_poly, run_poly[cont])
+    # a loop split into runs: its last and first runs join when they carry the same label
+    idx = [np.arange(s, e) for s, e in zip(run_start, run_end)]
+    keep = np.ones(len(idx), bool)
+    for p in np.unique(run_poly[cont]):
+        if not P.closed[p]:
+            continue
+        r = np.flatnonzero(run_poly == p)
+        a, b = r[0], r[-1]
+        if label[run_start[a]] == label[run_start[b]]:
+            idx[b] = np.concatenate([idx[b], idx[a][1:]])
+            keep[a] = False
+    idx = [i for i, k in zip(idx, keep) if k]
+    lab = label[run_start][keep]
+    closed = piece_closed[keep]
+    take = np.concatenate(idx)
+    offsets = np.concatenate([[0], np.cumsum([len(i) for i in idx])]).astype(np.int64)
+    return Polylines(P.points[take], offsets, {k: v[take] for k, v in P.attrs.items()}, closed), lab

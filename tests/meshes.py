@@ -1,0 +1,107 @@
+"""Analytic test meshes with closed-form geometry.
+
+Every builder returns ``(vertices (n, 3) float, faces (m, 3) int)``. ``perturb``
+jitters vertices and rotates the result so symmetric, axis-aligned meshes do not
+hide bugs; it also returns the rotation so ground truth can be rotated alike.
+"""
+import numpy as np
+
+
+def grid_faces(nu, nv, wrap_u, wrap_v):
+    """Triangulate an (nu, nv) vertex grid indexed i * nv + j, alternating diagonals."""
+    iu = np.arange(nu if wrap_u else nu - 1)
+    jv = np.arange(nv if wrap_v else nv - 1)
+    i, j = np.meshgrid(iu, jv, indexing="ij")
+    i, j = i.ravel(), j.ravel()
+    i1, j1 = (i + 1) % nu, (j + 1) % nv
+    a, b, c, d = i * nv + j, i1 * nv + j, i1 * nv + j1, i * nv + j1
+    flip = (i + j) % 2 == 1
+    t1 = np.where(flip[:, None], np.stack([a, b, d], 1), np.stack([a, b, c], 1))
+    t2 = np.where(flip[:, None], np.stack([b, c, d], 1), np.stack([a, c, d], 1))
+    return np.concatenate([t1, t2]).astype(np.int64)
+
+
+def sphere(radius=1.0, subdivisions=4):
+    import trimesh
+
+    m = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
+    return np.array(m.vertices, float), np.array(m.faces, np.int64)
+
+
+def torus(R=1.0, r=0.4, nu=120, nv=48):
+    u = np.linspace(0, 2 * np.pi, nu, endpoint=False)
+    v = np.linspace(0, 2 * np.pi, nv, endpoint=False)
+    U, W = np.meshgrid(u, v, indexing="ij")
+    P = np.stack([(R + r * np.cos(W)) * np.cos(U), (R + r * np.cos(W)) * np.sin(U), r * np.sin(W)], -1)
+    return P.reshape(-1, 3), grid_faces(nu, nv, True, True)
+
+
+def ellipsoid(a=1.0, b=0.7, c=0.45, subdivisions=5):
+    V, F = sphere(1.0, subdivisions)
+    return V * np.array([a, b, c]), F
+
+
+def cylinder(radius=1.0, height=3.0, nu=96, nz=40, capped=False):
+    """Open cylinder along z (no caps)."""
+    u = np.linspace(0, 2 * np.pi, nu, endpoint=False)
+    z = np.linspace(-height / 2, height / 2, nz)
+    U, Z = np.meshgrid(u, z, indexing="ij")
+    P = np.stack([radius * np.cos(U), radius * np.sin(U), Z], -1).reshape(-1, 3)
+    return P, grid_faces(nu, nz, True, False)
+
+
+def revolution(profile, z0, z1, nu=160, nz=160):
+    """Surface of revolution x^2 + y^2 = profile(z)^2, open at both ends."""
+    u = np.linspace(0, 2 * np.pi, nu, endpoint=False)
+    z = np.linspace(z0, z1, nz)
+    U, Z = np.meshgrid(u, z, indexing="ij")
+    rho = profile(Z)
+    P = np.stack([rho * np.cos(U), rho * np.sin(U), Z], -1).reshape(-1, 3)
+    return P, grid_faces(nu, nz, True, False)
+
+
+def height_field(f, x0, x1, y0, y1, nx, ny):
+    """Open height field z = f(x, y) on a regular grid."""
+    x = np.linspace(x0, x1, nx)
+    y = np.linspace(y0, y1, ny)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    P = np.stack([X, Y, f(X, Y)], -1).reshape(-1, 3)
+    return P, grid_faces(nx, ny, False, False)
+
+
+def cube(size=1.0, n=6):
+    """Axis-aligned cube [-size/2, size/2]^3, each face an n x n grid, watertight."""
+    import trimesh
+
+    m = trimesh.creation.box(extents=(size, size, size))
+    for _ in range(int(np.log2(max(n, 1)))):
+        m = m.subdivide()
+    m.merge_vertices()
+    return np.array(m.vertices, float), np.array(m.faces, np.int64)
+
+
+def rotation(seed=0):
+    """A fixed pseudo-random rotation matrix (3, 3)."""
+    rng = np.random.default_rng(seed)
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    if np.linalg.det(q) < 0:
+        q[:, 0] = -q[:, 0]
+    return q
+
+
+def mean_edge_length(V, F):
+    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    return float(np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1).mean())
+
+
+def perturb(V, F, jitter=0.05, seed=0, rotate=True):
+    """Jitter vertices tangentially-and-normally by ``jitter`` mean edge lengths, then rotate.
+
+    Returns ``(V', R)`` with ``V' = (V + noise) @ R.T``.
+    """
+    rng = np.random.default_rng(seed)
+    h = mean_edge_length(V, F)
+    Vj = V + rng.uniform(-1, 1, V.shape) * jitter * h
+    R = rotation(seed) if rotate else np.eye(3)
+    return Vj @ R.T, R
