@@ -36,7 +36,7 @@ class Polylines:
 
     def split(self, values):
         """List of per-polyline slices of a per-point array."""
-        return np.split(values, self.offsets[1:-1])
+        return np.split(values, self.offsets[1:-1]) if len(self) else []
 
     def lengths(self, points=None):
         """(P,) length of each polyline (of ``points`` in place of ``self.points`` if given)."""

@@ -13,7 +13,11 @@ from .mesh import as_mesh
 
 #: Default options of :func:`extract`, with their units.
 DEFAULTS = {
-    "crease_angle": 40.0,   # degrees of dihedral deviation; also where vertex normals split
+    "crease_angle": 45.0,   # degrees of dihedral deviation; also where vertex normals split
+    "smoothing": 1.0,       # mean edge lengths: width of the curvature / derivative smoothing
+    "sc_threshold": 0.01,   # suggestive contours: tan(theta) D_w kr > t / fs^2 (DeCarlo 2004, rtsc)
+    "ridge_threshold": 0.1, # ridges and valleys: |k1| > t / fs (rtsc)
+    "ar_threshold": 0.1,    # apparent ridges: q1^2 > t / fs^2 (rtsc)
     "min_length": 0.0,      # px: visible/hidden pieces shorter than this are dropped
     "sample_step": 2.0,     # px: spacing of visibility samples along the lines
 }
@@ -139,7 +143,7 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
     visibility : bool
         Split lines into visible and hidden pieces against a depth buffer. When
         False every piece counts as visible.
-    crease_angle : float, default 40
+    crease_angle : float, default 45
         Dihedral deviation in degrees above which an edge is a crease. Vertex
         normals are split along creases, so contours are not smeared across them.
     min_length : float, default 0

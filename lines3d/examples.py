@@ -60,13 +60,14 @@ def vase(n=128):
 
 
 def bolt(n=72):
-    """A hexagon-headed bolt: a prism head with a chamfered top and a cylindrical shaft (two parts)."""
-    head = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.5], [0.85, 0.62], [0.0, 0.62]])
+    """A hexagon-headed bolt: a prism head and a cylindrical shaft with a rounded tip (two parts)."""
+    head = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.55], [0.0, 0.55]])
     Vh, Fh = lathe(head[::-1] * [1, 1], 6)
     Fh = Fh[:, ::-1]
-    ys = np.linspace(-2.4, 0.02, 60)
-    shaft = np.concatenate([[[0.0, -2.45], [0.45, -2.45]], np.stack([np.full_like(ys, 0.5), ys], 1),
-                            [[0.0, 0.02]]])
+    tip = np.linspace(0, np.pi / 2, 12)
+    ys = np.linspace(-2.2, 0.02, 50)
+    shaft = np.concatenate([np.stack([0.5 * np.sin(tip), -2.2 - 0.25 * np.cos(tip)], 1)[:-1],
+                            np.stack([np.full_like(ys, 0.5), ys], 1), [[0.0, 0.02]]])
     Vs, Fs = lathe(shaft, n)
     return np.concatenate([Vh, Vs]), np.concatenate([Fh, Fs + len(Vh)])
 

@@ -37,3 +37,106 @@ class ViewFields:
         m = self.mesh
         centroid = m.vertices[m.faces].mean(axis=1)
         return np.einsum("ij,ij->i", m.face_normals, self.camera.view_vectors(centroid))
+
+    # --- curvature-based fields (need the mesh's cached curvature) ------------------
+    @cached_property
+    def curvature(self):
+        """The mesh's cached :class:`~lines3d.mesh.Curvature` of the smooth surface."""
+        return self.mesh.curvature(self.options["crease_angle"], self.options["smoothing"])
+
+    @cached_property
+    def frame_view(self):
+        """(u, w2): the view vector in each principal frame, u = v.e1, w2 = v.e2 (each (ns,)).
+
+        u^2 + w2^2 = sin^2(theta); (u, w2) is the unnormalized tangent view direction w.
+        """
+        c = self.curvature
+        return np.einsum("ij,ij->i", self.view, c.e1), np.einsum("ij,ij->i", self.view, c.e2)
+
+    @cached_property
+    def sin2(self):
+        """(ns,) sin^2(theta) = u^2 + w2^2."""
+        u, w2 = self.frame_view
+        return u * u + w2 * w2
+
+    @cached_property
+    def kr_sin2(self):
+        """(ns,) radial curvature times sin^2(theta): k1 u^2 + k2 w2^2 (same zeros and sign as kr)."""
+        u, w2 = self.frame_view
+        c = self.curvature
+        return c.k1 * u * u + c.k2 * w2 * w2
+
+    @cached_property
+    def sc_test(self):
+        """(num, den), each (ns,): tan(theta) D_w kr = num / den (DeCarlo et al. 2003, 2004).
+
+        D_w kr = C(w, w, w) - 2 tau_r^2 cot(theta) for unit tangent w, with geodesic
+        torsion tau_r = (k2 - k1) u w2 / sin^2(theta). Multiplying by tan(theta) and by
+        den = cos(theta) sin^2(theta) gives num = C(w~, w~, w~) - 2 tau_r^2 sin^2(theta) cos(theta)
+        with the unnormalized w~ = (u, w2). den > 0 on front-facing vertices.
+        """
+        from .curvature import dir_derivative
+
+        u, w2 = self.frame_view
+        c = self.curvature
+        w = u[:, None] * c.e1 + w2[:, None] * c.e2
+        cw = dir_derivative(c.C, c.e1, c.e2, w)
+        s2 = self.sin2
+        tau2_s2 = np.divide(((c.k2 - c.k1) * u * w2) ** 2, s2, out=np.zeros_like(s2), where=s2 > 0)
+        return cw - 2.0 * tau2_s2 * self.ndotv, self.ndotv * s2
+
+    @cached_property
+    def view_curvature(self):
+        """(q1, t1): largest singular value (ns,) of Q = S P^-1 and its surface direction (ns, 3).
+
+        Judd et al. 2007: P^-1 = I + (sec(theta) - 1) w w^T with unit tangent w. The
+        right singular vector s1 is a screen direction; the surface moves along P^-1 s1,
+        which t1 is the unit vector of. Also returns the stretch |P^-1 s1| (ns,), so a
+        surface derivative along t1 times the stretch is the derivative per screen length.
+        """
+        c = self.curvature
+        u, w2 = self.frame_view
+        s = np.sqrt(self.sin2)
+        wu = np.divide(u, s, out=np.ones_like(s), where=s > 1e-12)
+        wv = np.divide(w2, s, out=np.zeros_like(s), where=s > 1e-12)
+        sec = 1.0 / np.maximum(np.abs(self.ndotv), 1e-3)
+        g = sec - 1.0
+        Q11, Q12 = c.k1 * (1 + g * wu * wu), c.k1 * g * wu * wv
+        Q21, Q22 = c.k2 * g * wu * wv, c.k2 * (1 + g * wv * wv)
+        a, b, d = Q11 * Q11 + Q21 * Q21, Q11 * Q12 + Q21 * Q22, Q12 * Q12 + Q22 * Q22
+        half = 0.5 * (a - d)
+        lam = 0.5 * (a + d) + np.sqrt(half * half + b * b)
+        # eigenvector of [[a, b], [b, d]] for lam, from the better-conditioned row
+        x1, y1 = b, lam - a
+        x2, y2 = lam - d, b
+        use1 = x1 * x1 + y1 * y1 >= x2 * x2 + y2 * y2
+        sx, sy = np.where(use1, x1, x2), np.where(use1, y1, y2)
+        norm = np.hypot(sx, sy)
+        sx = np.divide(sx, norm, out=np.ones_like(norm), where=norm > 0)
+        sy = np.divide(sy, norm, out=np.zeros_like(norm), where=norm > 0)
+        ws = sx * wu + sy * wv  # P^-1 s = s + (sec - 1) (w . s) w
+        px, py = sx + g * ws * wu, sy + g * ws * wv
+        stretch = np.hypot(px, py)
+        t1 = (px / stretch)[:, None] * c.e1 + (py / stretch)[:, None] * c.e2
+        return np.sqrt(lam), t1, stretch
+
+    def vertex_gradient(self, f):
+        """(ns, 3) area-weighted average of the per-face gradients of a per-vertex field f (ns,)."""
+        s = self.surface
+        V, F = s.vertices, s.faces
+        p = V[F]
+        n2a = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # normal * 2 area
+        a2 = np.einsum("ij,ij->i", n2a, n2a)
+        fv = f[F]
+        grad = np.zeros((len(F), 3))
+        for k in range(3):
+            edge = p[:, (k + 2) % 3] - p[:, (k + 1) % 3]  # opposite corner k
+            grad += fv[:, k, None] * np.cross(n2a, edge)
+        grad = np.divide(grad, a2[:, None], out=np.zeros_like(grad), where=a2[:, None] > 0)
+        w = np.sqrt(a2)
+        acc = np.zeros((len(V), 3))
+        wsum = np.zeros(len(V))
+        for k in range(3):
+            np.add.at(acc, F[:, k], grad * w[:, None])
+            np.add.at(wsum, F[:, k], w)
+        return np.divide(acc, wsum[:, None], out=np.zeros_like(acc), where=wsum[:, None] > 0)

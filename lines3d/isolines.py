@@ -94,13 +94,15 @@ def zero_crossings(vertices, faces, face_edges, f, g=None, attrs=None, face_mask
     k0, k1, k2 = odd, (odd + 1) % 3, (odd + 2) % 3
     r = np.arange(len(idx))
     a, b, c = fv[r, k0], fv[r, k1], fv[r, k2]
-    # crossings on edges (a, b) and (c, a): sides k0 and k2 of the face
-    lam_ab = f[a] / (f[a] - f[b])
-    lam_ac = f[a] / (f[a] - f[c])
-    ends = [(b, lam_ab, face_edges[idx, k0]), (c, lam_ac, face_edges[idx, k2])]
-    pts = np.stack([vertices[a] + lam[:, None] * (vertices[o] - vertices[a]) for o, lam, _ in ends], axis=1)
-    keys = np.stack([e for _, _, e in ends], axis=1).astype(np.int64)
-    vals = {n: np.stack([v[a] + lam * (v[o] - v[a]) for o, lam, _ in ends], axis=1) for n, v in attrs.items()}
+    # crossings on edges (a, b) and (a, c): sides k0 and k2 of the face. Each is evaluated
+    # from its lower to its higher vertex index, so both faces of an edge give bitwise equal points.
+    ends = [np.sort(np.stack([a, b]), axis=0), np.sort(np.stack([a, c]), axis=0)]
+    lams = [f[lo] / (f[lo] - f[hi]) for lo, hi in ends]
+    pts = np.stack([vertices[lo] + lam[:, None] * (vertices[hi] - vertices[lo])
+                    for (lo, hi), lam in zip(ends, lams)], axis=1)
+    keys = np.stack([face_edges[idx, k0], face_edges[idx, k2]], axis=1).astype(np.int64)
+    vals = {n: np.stack([v[lo] + lam * (v[hi] - v[lo]) for (lo, hi), lam in zip(ends, lams)], axis=1)
+            for n, v in attrs.items()}
     seg = Segments(pts, keys, idx.astype(np.int64), vals)
     if g is None:
         return seg
@@ -143,3 +145,70 @@ def edge_segments(vertices, edges, mask, attrs=None):
     e = edges[idx]
     return Segments(vertices[e], e.astype(np.int64), idx.astype(np.int64),
                     {n: np.repeat(np.asarray(v)[idx, None], 2, axis=1) for n, v in (attrs or {}).items()})
+
+
+def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, attrs=None, face_mask=None):
+    """Segments of the maxima of a scalar along a direction field (ridge-like lines).
+
+    At each vertex the field's derivative ``slope`` along the unit ``direction``
+    gives the vector T = slope * direction, which is unchanged when the
+    direction's sign flips (Ohtake et al. 2004). Edge (i, j) holds a maximum where
+    T_i . T_j <= 0 and the two arrows do not point away from each other; the
+    crossing sits at lambda = |T_i| / (|T_i| + |T_j|). A face with two crossing
+    edges gives one segment; one with three joins them at their centroid (key -1).
+    To draw minima, pass ``-slope``.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float; faces : (m, 3) int; face_edges : (m, 3) int
+    slope : (n,) float
+        Derivative of the field along ``direction``.
+    direction : (n, 3) float
+        Unit tangent direction field (sign-free).
+    g, attrs, face_mask :
+        As in :func:`zero_crossings`.
+
+    Returns
+    -------
+    Segments
+    """
+    attrs = dict(attrs or {})
+    if g is not None:
+        attrs["_g"] = g
+    T = slope[:, None] * direction
+    idx = np.arange(len(faces)) if face_mask is None else np.flatnonzero(face_mask)
+    fv = faces[idx]
+    # side k joins corners k and k+1, taken from the lower to the higher vertex index so that
+    # both faces of an edge compute the bitwise same crossing
+    nxt = np.roll(fv, -1, axis=1)
+    i, j = np.minimum(fv, nxt), np.maximum(fv, nxt)
+    Ti, Tj = T[i], T[j]
+    d = vertices[j] - vertices[i]
+    away = (np.einsum("fkc,fkc->fk", Ti, d) < 0) & (np.einsum("fkc,fkc->fk", Tj, d) > 0)
+    cross = (np.einsum("fkc,fkc->fk", Ti, Tj) <= 0) & ~away
+    ni, nj = np.abs(slope[i]), np.abs(slope[j])
+    tot = ni + nj
+    lam = np.divide(ni, tot, out=np.full(ni.shape, 0.5), where=tot > 0)
+    count = cross.sum(axis=1)
+    pts = vertices[i] + lam[..., None] * d
+    vals = {n: v[i] + lam * (v[j] - v[i]) for n, v in attrs.items()}
+    keys = face_edges[idx]
+    parts = []
+    two = np.flatnonzero(count == 2)
+    if len(two):
+        side = np.argsort(~cross[two], axis=1, kind="stable")[:, :2]
+        r = two[:, None]
+        parts.append(Segments(pts[r, side], keys[r, side].astype(np.int64), idx[two],
+                              {n: v[r, side] for n, v in vals.items()}))
+    three = np.flatnonzero(count == 3)
+    if len(three):
+        c = pts[three].mean(axis=1)
+        for k in range(3):
+            parts.append(Segments(np.stack([pts[three, k], c], axis=1),
+                                  np.stack([keys[three, k], np.full(len(three), -1)], axis=1).astype(np.int64),
+                                  idx[three],
+                                  {n: np.stack([v[three, k], v[three].mean(axis=1)], axis=1) for n, v in vals.items()}))
+    seg = Segments.concatenate(parts) if parts else Segments.empty(attrs)
+    if g is None:
+        return seg
+    return clip_by_test(seg, "_g")

@@ -66,6 +66,39 @@ class SmoothSurface:
         np.add.at(acc, sid, weighted)
         self.normals = _frozen(_unit(acc))
         self.edges, self.face_edges, self.edge_face_count = (_frozen(x) for x in _edge_topology(self.faces))
+        lengths = np.linalg.norm(self.vertices[self.edges[:, 0]] - self.vertices[self.edges[:, 1]], axis=1)
+        self.mean_edge_length = float(lengths.mean())
+
+
+class Curvature:
+    """Principal curvatures, directions and the derivative tensor on a SmoothSurface.
+
+    k1, k2 : (ns,) float        magnitude order, |k1| >= |k2|; convex positive
+    e1, e2 : (ns, 3) float      unit principal directions, e1 x e2 = n
+    C : (ns, 4) float           [C111, C112, C122, C222] in each (e1, e2) frame
+    feature_size : float        fs of GEOMETRY.md; thresholds scale as 1/fs or 1/fs^2
+    """
+
+    #: number of times curvature was computed (a guard that views reuse the cache)
+    computed = 0
+
+    def __init__(self, k1, k2, e1, e2, C, feature_size):
+        self.k1, self.k2, self.e1, self.e2, self.C = (_frozen(x) for x in (k1, k2, e1, e2, C))
+        self.feature_size = float(feature_size)
+
+    @classmethod
+    def compute(cls, surface, smoothing):
+        from . import curvature as cv
+
+        V, F, N = surface.vertices, surface.faces, surface.normals
+        k1, k2, e1, e2 = cv.principal_curvature(V, F, N)
+        areas = cv.corner_areas(V, F)
+        C = cv.curvature_derivative(V, F, N, k1, k2, e1, e2, corner_areas=areas)
+        if smoothing > 0:
+            sigma = smoothing * surface.mean_edge_length
+            k1, k2, e1, e2, C = cv.smooth_curvature(V, F, N, k1, k2, e1, e2, C, sigma, corner_areas=areas)
+        Curvature.computed += 1
+        return cls(k1, k2, e1, e2, C, cv.feature_size(V, k1, k2))
 
 
 def _edge_topology(faces):
@@ -208,6 +241,16 @@ class Mesh:
         """(e,) bool: edges with exactly one face."""
         return self.edge_face_count == 1
 
+    def curvature(self, crease_angle, smoothing):
+        """Curvature of the smooth surface, computed once per (crease_angle, smoothing) and cached.
+
+        ``smoothing`` is the smoothing width in mean edge lengths (0: none).
+        """
+        key = ("curvature", float(crease_angle), float(smoothing))
+        if key not in self._cache:
+            self._cache[key] = Curvature.compute(self.smooth_surface(crease_angle), smoothing)
+        return self._cache[key]
+
     def smooth_surface(self, crease_angle):
         """The mesh split along creases sharper than ``crease_angle`` degrees (cached)."""
         key = ("smooth", float(crease_angle))
@@ -290,6 +333,32 @@ def load(path) -> Mesh:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise MeshFileError(f"cannot read mesh file {path}: {msg}") from None
     try:
-        return _from_trimesh(obj)
+        mesh = _from_trimesh(obj)
     except MeshError as exc:
         raise MeshFileError(f"cannot read mesh file {path}: {exc}") from None
+    _check_complete(path, mesh)
+    return mesh
+
+
+def _check_complete(path, mesh):
+    """Catch truncated files that trimesh reads without complaint (PLY counts, a cut last OBJ line)."""
+    ext = os.path.splitext(path)[1].lower()
+    with open(path, "rb") as fh:
+        if ext == ".ply":
+            header = fh.read(65536).split(b"end_header", 1)[0].decode("latin-1", "replace")
+            counts = {}
+            for line in header.splitlines():
+                parts = line.split()
+                if len(parts) == 3 and parts[0] == "element" and parts[2].isdigit():
+                    counts[parts[1]] = int(parts[2])
+            for name, have in (("vertex", len(mesh.vertices)), ("face", len(mesh.faces))):
+                if name in counts and have < counts[name]:
+                    raise MeshFileError(f"mesh file {path} is truncated: its header declares {counts[name]} "
+                                        f"{name} elements, only {have} were read")
+        elif ext == ".obj":
+            fh.seek(max(0, os.path.getsize(path) - 4096))
+            lines = [l.strip() for l in fh.read().splitlines() if l.strip()]
+            last = lines[-1].split() if lines else []
+            if last and last[0] == b"f" and len(last) < 4:
+                raise MeshFileError(f"mesh file {path} is truncated or malformed: its last face line "
+                                    f"{b' '.join(last).decode('latin-1')!r} has fewer than 3 vertices")

@@ -105,3 +105,28 @@ def perturb(V, F, jitter=0.05, seed=0, rotate=True):
     Vj = V + rng.uniform(-1, 1, V.shape) * jitter * h
     R = rotation(seed) if rotate else np.eye(3)
     return Vj @ R.T, R
+
+
+def prism(n=8, radius=1.0, height=2.0, nz=5, capped=True):
+    """Regular n-gon prism along z, vertices of the n-gon at angles 2 pi k / n and radius ``radius``.
+
+    Sides are (n, nz) vertex grids (planar quads split by a diagonal); caps, when
+    ``capped``, are fans around a centre vertex, so the mesh is closed and
+    outward-oriented. Dihedral deviations: 360/n degrees across the side edges
+    (the prism's vertical edges), 90 degrees at the rims, 0 elsewhere.
+    Without caps the rims are boundaries.
+    """
+    u = 2 * np.pi * np.arange(n) / n
+    z = np.linspace(-height / 2, height / 2, nz)
+    U, Z = np.meshgrid(u, z, indexing="ij")
+    P = np.stack([radius * np.cos(U), radius * np.sin(U), Z], -1).reshape(-1, 3)
+    F = grid_faces(n, nz, True, False)
+    if not capped:
+        return P, F
+    ring = np.arange(n) * nz
+    bottom, top = len(P), len(P) + 1
+    P = np.concatenate([P, [[0.0, 0.0, -height / 2], [0.0, 0.0, height / 2]]])
+    nxt = np.roll(ring, -1)
+    caps = [np.stack([np.full(n, top), ring + nz - 1, nxt + nz - 1], 1),
+            np.stack([np.full(n, bottom), nxt, ring], 1)]
+    return P, np.concatenate([F] + caps).astype(np.int64)

@@ -5,16 +5,17 @@ from ..isolines import Segments, edge_segments, zero_crossings
 
 
 def contours(fields):
-    """The interpolated zero set of n.v on the smooth surface, plus silhouette creases.
+    """The interpolated zero set of n.v on the smooth surface where kr >= 0, plus silhouette creases.
 
     Inside each smooth sector the contour is the zero set of per-vertex n.v
-    (per-vertex view vectors under perspective). Across a crease the normal
+    (per-vertex view vectors under perspective), trimmed to radial curvature
+    kr >= 0: contour points with kr < 0 are always hidden (GEOMETRY.md). Across a crease the normal
     jumps, so the contour runs along the crease edge itself wherever one of its
     faces is front-facing and the other back-facing. Keys: smooth edges for the
     first part, vertex ids (offset past the smooth edges) for the second.
     """
     s = fields.surface
-    smooth = zero_crossings(s.vertices, s.faces, s.face_edges, fields.ndotv,
+    smooth = zero_crossings(s.vertices, s.faces, s.face_edges, fields.ndotv, g=fields.kr_sin2,
                             attrs={"strength": np.ones(len(s.vertices))})
     m = fields.mesh
     facing = fields.face_facing

@@ -1,0 +1,66 @@
+"""Lines from curvature: suggestive contours, ridges and valleys, apparent ridges.
+
+Thresholds are dimensionless numbers times powers of the mesh's feature size fs
+(GEOMETRY.md), so drawings do not change when the mesh is scaled.
+"""
+import numpy as np
+
+from ..isolines import extrema_crossings, zero_crossings
+
+
+def _front_faces(fields):
+    """(m,) faces with at least one front-facing vertex (n.v > 0)."""
+    return (fields.ndotv[fields.surface.faces] > 0).any(axis=1)
+
+
+def suggestive_contours(fields):
+    """kr = 0 where D_w kr > 0 (DeCarlo et al. 2003), on front faces.
+
+    Test: tan(theta) D_w kr > sc_threshold / fs^2 (rtsc default 0.01). Strength
+    fades as num / (num + den * 0.03 / fs^2) (DeCarlo et al. 2004).
+    """
+    s, c = fields.surface, fields.curvature
+    num, den = fields.sc_test
+    fs2 = c.feature_size ** 2
+    test = num - den * fields.options["sc_threshold"] / fs2
+    fade = num / np.maximum(num + den * 0.03 / fs2, 1e-300)
+    strength = np.clip(np.where(num > 0, fade, 0.0), 0.0, 1.0)
+    return zero_crossings(s.vertices, s.faces, s.face_edges, fields.kr_sin2, g=test,
+                          attrs={"strength": strength}, face_mask=_front_faces(fields))
+
+
+def _ridges(fields, sign):
+    s, c = fields.surface, fields.curvature
+    threshold = fields.options["ridge_threshold"] / c.feature_size
+    k = sign * c.k1
+    ok = (k[s.faces] > 0).all(axis=1)
+    strength = np.clip((k - threshold) / np.maximum(k, 1e-300), 0.0, 1.0)
+    return extrema_crossings(s.vertices, s.faces, s.face_edges, sign * c.C[:, 0], c.e1, g=k - threshold,
+                             attrs={"strength": strength}, face_mask=ok)
+
+
+def ridges(fields):
+    """Maxima of k1 > 0 along e1 (Ohtake et al. 2004), where k1 > ridge_threshold / fs."""
+    return _ridges(fields, 1.0)
+
+
+def valleys(fields):
+    """Minima of k1 < 0 along e1 (Ohtake et al. 2004), where -k1 > ridge_threshold / fs."""
+    return _ridges(fields, -1.0)
+
+
+def apparent_ridges(fields):
+    """Maxima of the view-dependent curvature q1 along t1 (Judd et al. 2007).
+
+    The derivative of q1 along t1 is taken per screen length (one-ring gradient
+    times the foreshortening stretch); kept where q1^2 > ar_threshold / fs^2.
+    No back-face culling.
+    """
+    s, c = fields.surface, fields.curvature
+    q1, t1, stretch = fields.view_curvature
+    dq1 = np.einsum("ij,ij->i", fields.vertex_gradient(q1), t1) * stretch
+    threshold = fields.options["ar_threshold"] / c.feature_size ** 2
+    q2 = q1 * q1
+    strength = np.clip((q2 - threshold) / np.maximum(q2, 1e-300), 0.0, 1.0)
+    return extrema_crossings(s.vertices, s.faces, s.face_edges, dq1, t1, g=q2 - threshold,
+                             attrs={"strength": strength})

@@ -1,0 +1,221 @@
+"""Chaining segments into polylines: exact joins by endpoint key, known loop counts."""
+import itertools
+
+import numpy as np
+import pytest
+
+import lines3d
+import meshes
+import metrics
+from lines3d.chain import chain
+from lines3d.isolines import Segments
+
+JITTER = 0.01
+
+
+def check_exact_joins(polys, h):
+    """No repeated consecutive points; loops close bitwise; no two open ends coincide."""
+    ends = []
+    for i, p in enumerate(polys):
+        assert len(p) >= 2, f"polyline {i} has {len(p)} points"
+        step = np.linalg.norm(np.diff(p, axis=0), axis=1)
+        assert step.min() > 0, f"polyline {i} repeats a point (consecutive duplicates at {np.argmin(step)})"
+        if not closed(p, h):
+            ends += [p[0], p[-1]]
+    if len(ends) > 1:
+        ends = np.array(ends)
+        d = np.linalg.norm(ends[:, None] - ends[None], axis=2)
+        d[np.diag_indices(len(ends))] = np.inf
+        i, j = np.unravel_index(np.argmin(d), d.shape)
+        assert d[i, j] > 1e-6 * h, f"open ends {i} and {j} coincide: they should have been joined"
+
+
+def closed(p, h=1.0):
+    """A loop: its last point repeats the first (to 1e-9 h; bitwise equality is tested separately)."""
+    return len(p) > 2 and np.linalg.norm(p[0] - p[-1]) <= 1e-9 * h
+
+
+# --- synthetic segments: exact answers --------------------------------------------------------------
+def segments(edges, coords, free=()):
+    """Segments between named nodes; ``free`` lists (segment, end) pairs given key -1."""
+    pts = np.array([[coords[a], coords[b]] for a, b in edges], float)
+    keys = np.array(edges, np.int64)
+    for s, e in free:
+        keys[s, e] = -1
+    return Segments(pts, keys, np.arange(len(edges)), {"strength": np.ones((len(edges), 2))})
+
+
+SQUARE = {0: (0, 0, 0), 1: (1, 0, 0), 2: (1, 1, 0), 3: (0, 1, 0)}
+
+
+def node_path(poly, coords):
+    inv = {tuple(map(float, v)): k for k, v in coords.items()}
+    return [inv[tuple(map(float, q))] for q in poly]
+
+
+@pytest.mark.parametrize("order", list(itertools.permutations(range(4)))[::5])
+def test_chain_square_loop_in_any_order_and_orientation(order):
+    base = [(0, 1), (1, 2), (2, 3), (3, 0)]
+    edges = [base[k] if k % 2 else base[k][::-1] for k in order]  # shuffled, half of them reversed
+    P = chain(segments(edges, SQUARE))
+    assert len(P) == 1 and bool(P.closed[0])
+    path = node_path(P.points, SQUARE)
+    assert len(path) == 5 and path[0] == path[-1] and sorted(path[:-1]) == [0, 1, 2, 3]
+    # consecutive nodes are neighbours on the square
+    assert all((a - b) % 4 in (1, 3) for a, b in zip(path[:-1], path[1:]))
+    assert P.attrs["strength"].shape == (5,)
+
+
+def test_chain_open_path_and_separate_pieces():
+    coords = {k: (float(k), float(k % 2), 0.0) for k in range(8)}
+    edges = [(2, 3), (0, 1), (1, 2), (5, 6), (7, 6)]  # 0-1-2-3 and 5-6-7
+    P = chain(segments(edges, coords))
+    paths = sorted(node_path(p, coords) for p in P.split(P.points))
+    paths = [p if p[0] < p[-1] else p[::-1] for p in paths]
+    assert sorted(paths) == [[0, 1, 2, 3], [5, 6, 7]]
+    assert not P.closed.any()
+
+
+def test_chain_stops_at_junctions():
+    coords = {0: (0, 0, 0), 1: (1, 0, 0), 2: (0, 1, 0), 3: (-1, -1, 0), 4: (2, 0, 0)}
+    P = chain(segments([(0, 1), (1, 4), (0, 2), (0, 3)], coords))  # a 3-way junction at node 0
+    paths = sorted(sorted(node_path(p, coords)) for p in P.split(P.points))
+    assert paths == [[0, 1, 4], [0, 2], [0, 3]]
+
+
+def test_chain_never_joins_free_ends_even_when_they_coincide():
+    coords = {0: (0, 0, 0), 1: (1, 0, 0), 2: (2, 0, 0)}
+    # segments 0-1 and 1-2 meet at node 1, but both ends there are free (-1): two polylines
+    P = chain(segments([(0, 1), (1, 2)], coords, free=[(0, 1), (1, 0)]))
+    assert len(P) == 2
+
+
+def test_chain_empty():
+    P = chain(Segments.empty(["strength"]))
+    assert len(P) == 0 and len(P.points) == 0
+
+
+# --- real meshes ----------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def sphere():
+    V, F = meshes.sphere(1.0, 4)
+    Vp, _ = meshes.perturb(V, F, jitter=JITTER, seed=41)
+    return lines3d.Mesh(Vp, F)
+
+
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+def test_sphere_contour_is_one_closed_polyline(sphere, projection):
+    kw = {"fov": 40.0} if projection == "perspective" else {"projection": "orthographic", "view_height": 2.5}
+    cam = lines3d.Camera(eye=(1.0, 2.0, 3.0), target=(0, 0, 0), up=(0, 1, 0), width=640, height=480, **kw)
+    polys = lines3d.extract(sphere, cam, lines=["contours"], visibility=False).polylines("contours")
+    assert len(polys) == 1, f"{len(polys)} contour polylines on a sphere"
+    assert closed(polys[0])
+    check_exact_joins(polys, sphere.mean_edge_length)
+
+
+@pytest.fixture(scope="module")
+def torus():
+    V, F = meshes.torus(1.0, 0.4)
+    Vp, rot = meshes.perturb(V, F, jitter=JITTER, seed=43)
+    return lines3d.Mesh(Vp, F), rot
+
+
+# Views in the torus frame. The contour is two loops (GEOMETRY.md closed forms: along the axis the
+# outer and inner equators; oblique orthographic v = atan2(-A, d_z) and that + pi; a perspective eye
+# with |c_z| > r, phi +- arccos(r / rho), which never meet), cut where kr < 0. The expected count is
+# the number of kr >= 0 runs of the closed form; these views keep kr well away from 0 except at
+# transversal crossings.
+TORUS_VIEWS = [
+    ("orthographic", (0.0, 0.0, 1.0)),
+    ("orthographic", (0.3, 0.5, 1.0)),
+    ("orthographic", (1.0, -0.4, 0.6)),
+    ("perspective", (0.2, 0.1, 4.0)),
+    ("perspective", (2.5, 1.0, 2.0)),
+]
+
+
+def torus_camera(rot, projection, where_local):
+    where = rot @ np.asarray(where_local, float)
+    if projection == "orthographic":
+        return lines3d.Camera(eye=4 * where / np.linalg.norm(where), target=(0, 0, 0), up=(0.3, 1, 0.2),
+                              width=640, height=480, projection="orthographic", view_height=3.5)
+    return lines3d.Camera(eye=where, target=(0, 0, 0), up=(0.3, 1, 0.2), fov=50.0, width=640, height=480)
+
+
+def expected_torus_pieces(projection, where_local):
+    """(number of pieces, number of closed loops) of the exact kr >= 0 contour."""
+    w = np.asarray(where_local, float)
+    if projection == "orthographic":
+        loops, krs = metrics.torus_contour(1.0, 0.4, view_dir=w / np.linalg.norm(w))
+    else:
+        loops, krs = metrics.torus_contour(1.0, 0.4, eye=w)
+    pieces, loops_closed = 0, 0
+    for loop, kr in zip(loops, krs):
+        # unambiguous: kr never grazes 0 (every local minimum of |kr| is a sign change or clear of 0)
+        a = np.abs(kr[:-1])
+        minima = (a <= np.roll(a, 1)) & (a <= np.roll(a, -1))
+        sign_change = (np.sign(kr[:-1]) != np.sign(np.roll(kr[:-1], -1))) | \
+            (np.sign(kr[:-1]) != np.sign(np.roll(kr[:-1], 1)))
+        assert np.all(a[minima & ~sign_change] > 0.05), "kr grazes 0: the piece count is ambiguous"
+        p, ends = metrics.split_loop(loop, kr >= 0)
+        pieces += len(p)
+        loops_closed += len(ends) == 0 and len(p) == 1
+    return pieces, loops_closed
+
+
+@pytest.mark.parametrize("projection,where", TORUS_VIEWS)
+def test_torus_contour_piece_count(torus, projection, where):
+    mesh, rot = torus
+    h = mesh.mean_edge_length
+    expect, expect_closed = expected_torus_pieces(projection, where)
+    polys = lines3d.extract(mesh, torus_camera(rot, projection, where), lines=["contours"],
+                            visibility=False).polylines("contours")
+    n_closed = sum(closed(p, h) for p in polys)
+    assert (len(polys), n_closed) == (expect, expect_closed), \
+        f"{len(polys)} polylines ({n_closed} closed), expected {expect} ({expect_closed} closed)"
+    check_exact_joins(polys, h)
+
+
+def test_cube_silhouette_is_one_closed_hexagon():
+    """Seen from a generic direction, the contours of a cube are its 6 silhouette edges, one loop."""
+    V, F = meshes.cube(1.0, n=6)
+    Vp, rot = meshes.perturb(V, F, jitter=0.02, seed=45)
+    mesh = lines3d.Mesh(Vp, F)
+    eye = rot @ np.array([3.0, 2.2, 4.1])
+    cam = lines3d.Camera(eye=eye, target=(0, 0, 0), up=(0, 1, 0), fov=40.0, width=640, height=480)
+    polys = lines3d.extract(mesh, cam, lines=["contours"], visibility=False).polylines("contours")
+    assert len(polys) == 1 and closed(polys[0]), f"{len(polys)} contour polylines"
+    # its corners: the 6 cube corners of the silhouette hexagon
+    local = polys[0] @ rot
+    corner = np.all(np.abs(np.abs(local) - 0.5) < 0.05 * mesh.mean_edge_length, axis=1)
+    assert len(np.unique(np.sign(local[corner]).round(), axis=0)) == 6
+    check_exact_joins(polys, mesh.mean_edge_length)
+
+
+def test_cube_creases_have_no_joinable_open_ends():
+    V, F = meshes.cube(1.0, n=6)
+    Vp, _ = meshes.perturb(V, F, jitter=0.02, seed=46)
+    mesh = lines3d.Mesh(Vp, F)
+    cam = lines3d.Camera(eye=(3.0, 2.2, 4.1), target=(0, 0, 0), up=(0, 1, 0), width=640, height=480)
+    polys = lines3d.extract(mesh, cam, lines=["creases"], visibility=False).polylines("creases")
+    assert len(polys) == 12
+    # every end is a cube corner, where three edges meet (a junction, rightly not joined)
+    ends = np.array([q for p in polys for q in (p[0], p[-1])])
+    d = np.linalg.norm(ends[:, None] - ends[None], axis=2)
+    assert np.all((d < 1e-12).sum(axis=1) == 3), "each corner is the end of exactly 3 crease polylines"
+    for p in polys:
+        step = np.linalg.norm(np.diff(p, axis=0), axis=1)
+        assert step.min() > 0
+
+
+@pytest.mark.parametrize("projection,where", TORUS_VIEWS[:2] + TORUS_VIEWS[3:4])
+def test_closed_loops_repeat_their_first_point_bitwise(torus, projection, where):
+    """Loops repeat their first point, and both faces of an edge give the identical crossing point
+    (GEOMETRY.md, the zero-crossing kernel), so the repeat is exact, not merely close."""
+    mesh, rot = torus
+    polys = lines3d.extract(mesh, torus_camera(rot, projection, where), lines=["contours"],
+                            visibility=False).polylines("contours")
+    loops = [p for p in polys if closed(p, mesh.mean_edge_length)]
+    assert loops
+    gaps = [float(np.abs(p[0] - p[-1]).max()) for p in loops]
+    assert gaps == [0.0] * len(loops), f"loop closure gaps {gaps}"
