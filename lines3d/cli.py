@@ -42,7 +42,7 @@ def _size(text):
 
 
 def build_parser():
-    from .drawing import DEFAULTS, kinds
+    from .drawing import OPTIONS, kinds
     from .examples import NAMES
 
     p = _Parser(prog="lines3d", description="Line drawings of triangle meshes.")
@@ -64,10 +64,8 @@ def build_parser():
     d.add_argument("--fov", type=float, default=30.0, help="vertical field of view, degrees")
     d.add_argument("--ortho", action="store_true", help="orthographic projection")
     d.add_argument("--size", type=_size, default=(800, 600), help="image size WxH in pixels")
-    d.add_argument("--crease-angle", type=float, default=DEFAULTS["crease_angle"],
-                   help="dihedral deviation (degrees) above which an edge is a crease")
-    d.add_argument("--min-length", type=float, default=DEFAULTS["min_length"],
-                   help="drop pieces shorter than this (px)")
+    for name, (default, text) in OPTIONS.items():
+        d.add_argument("--" + name.replace("_", "-"), type=float, default=default, help=text)
     d.add_argument("--hidden", action="store_true", help="also draw hidden lines, dashed, in their own layers")
     d.add_argument("--no-visibility", action="store_true", help="draw every line as visible")
     sub.add_parser("kinds", help="list the line kinds")
@@ -103,8 +101,8 @@ def draw(args):
     check_writable(args.output)
     mesh = lines3d.examples.mesh(args.example) if args.example else lines3d.load(args.mesh)
     cam = _camera(args, mesh)
-    drawing = lines3d.extract(mesh, cam, lines=args.lines, visibility=not args.no_visibility,
-                              crease_angle=args.crease_angle, min_length=args.min_length)
+    options = {name: getattr(args, name) for name in lines3d.DEFAULTS}
+    drawing = lines3d.extract(mesh, cam, lines=args.lines, visibility=not args.no_visibility, **options)
     title = f"lines3d drawing of {args.example or os.path.basename(args.mesh)}"
     drawing.to_svg(args.output, hidden=args.hidden, title=title)
 

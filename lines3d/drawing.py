@@ -11,16 +11,20 @@ from .chain import Polylines, chain
 from .errors import CameraError, OptionError
 from .mesh import as_mesh
 
-#: Default options of :func:`extract`, with their units.
-DEFAULTS = {
-    "crease_angle": 45.0,   # degrees of dihedral deviation; also where vertex normals split
-    "smoothing": 1.0,       # mean edge lengths: width of the curvature / derivative smoothing
-    "sc_threshold": 0.01,   # suggestive contours: tan(theta) D_w kr > t / fs^2 (DeCarlo 2004, rtsc)
-    "ridge_threshold": 0.1, # ridges and valleys: |k1| > t / fs (rtsc)
-    "ar_threshold": 0.1,    # apparent ridges: q1^2 > t / fs^2 (rtsc)
-    "min_length": 0.0,      # px: visible/hidden pieces shorter than this are dropped
-    "sample_step": 2.0,     # px: spacing of visibility samples along the lines
+#: Options of :func:`extract`: name -> (default, help with units). The CLI offers each as --name.
+OPTIONS = {
+    "crease_angle": (45.0, "dihedral deviation (degrees) above which an edge is a crease; vertex normals "
+                           "are split there"),
+    "smoothing": (2.0, "smoothing width of the curvature tensor and its derivative, in mean edge lengths "
+                       "(0: none)"),
+    "sc_threshold": (0.01, "suggestive contours: keep tan(theta) D_w kr > t / fs^2 (DeCarlo 2004)"),
+    "ridge_threshold": (0.1, "ridges and valleys: keep |k1| > t / fs (Ohtake 2004)"),
+    "ar_threshold": (0.1, "apparent ridges: keep q1^2 > t / fs^2 (Judd 2007)"),
+    "min_strength": (0.1, "drop pieces whose strength never reaches this (0..1)"),
+    "min_length": (3.0, "drop pieces shorter than this many pixels"),
+    "sample_step": (2.0, "spacing of the visibility samples along the lines, pixels"),
 }
+DEFAULTS = {name: default for name, (default, _) in OPTIONS.items()}
 
 
 def _kinds():
@@ -59,6 +63,8 @@ def _check_options(options):
         if not math.isfinite(value) or value < 0:
             raise OptionError(f"{key} must be finite and >= 0, got {value!r}")
         out[key] = value
+    if out["min_strength"] > 1:
+        raise OptionError(f"min_strength must be in [0, 1], got {out['min_strength']!r}")
     if not 0 < out["crease_angle"] <= 180:
         raise OptionError(f"crease_angle must be in (0, 180] degrees, got {out['crease_angle']!r}")
     if out["sample_step"] <= 0:
@@ -143,13 +149,12 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
     visibility : bool
         Split lines into visible and hidden pieces against a depth buffer. When
         False every piece counts as visible.
-    crease_angle : float, default 45
-        Dihedral deviation in degrees above which an edge is a crease. Vertex
-        normals are split along creases, so contours are not smeared across them.
-    min_length : float, default 0
-        Pieces shorter than this many pixels are dropped.
-    sample_step : float, default 2
-        Spacing in pixels of the visibility samples along every line.
+    **options
+        See ``OPTIONS`` for each option's default and units: ``crease_angle``
+        (degrees), ``smoothing`` (mean edge lengths), the dimensionless thresholds
+        ``sc_threshold``, ``ridge_threshold``, ``ar_threshold`` (times powers of the
+        mesh's feature size fs, so drawings do not change with the mesh's scale),
+        ``min_strength``, ``min_length`` (px) and ``sample_step`` (px).
 
     Returns
     -------
@@ -193,7 +198,10 @@ def _layer(P: Polylines, camera, depth, opts) -> Layer:
         pieces, label = P, np.ones(len(P), bool)
     else:
         pieces, label = split_runs(P, depth.visible(P.points))
-    if opts["min_length"] > 0 and len(pieces):
-        long_enough = pieces.lengths(camera.project(pieces.points)) >= opts["min_length"]
-        pieces, label = pieces.select(long_enough), label[long_enough]
+    if len(pieces) and (opts["min_length"] > 0 or opts["min_strength"] > 0):
+        keep = pieces.lengths(camera.project(pieces.points)) >= opts["min_length"]
+        if "strength" in pieces.attrs and len(pieces.points):
+            peak = np.maximum.reduceat(pieces.attrs["strength"], pieces.offsets[:-1])
+            keep &= peak >= opts["min_strength"]
+        pieces, label = pieces.select(keep), label[keep]
     return Layer(pieces.select(label), pieces.select(~label))
