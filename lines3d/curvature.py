@@ -265,7 +265,8 @@ def feature_size(V, k1, k2):
 
     ``P10`` is the 10th percentile of ``{|k1|, |k2|}`` pooled over a fixed pseudo-random
     sample of at most ``FEATURE_SIZE_SAMPLES`` vertices (seed 0, so deterministic), and
-    ``r`` the bounding-sphere radius, taken as half the bounding-box diagonal. A flat
+    ``r`` the radius of the enclosing sphere from :func:`bounding_sphere` (rotation
+    invariant, unlike a bounding box). A flat
     mesh (``P10 == 0``) gets ``0.05 r``. Thresholds ``t / fs`` (ridges) and ``t / fs^2``
     (suggestive contours, apparent ridges) are then scale-invariant.
 
@@ -286,9 +287,30 @@ def feature_size(V, k1, k2):
         idx = np.sort(np.random.default_rng(0).choice(n, FEATURE_SIZE_SAMPLES, replace=False))
     k = np.abs(np.concatenate([np.asarray(k1)[idx], np.asarray(k2)[idx]]))
     k = k[np.isfinite(k)]
-    radius = 0.5 * float(np.linalg.norm(V.max(0) - V.min(0))) if n else 0.0
+    radius = bounding_sphere(V)[1] if n else 0.0
     p10 = float(np.percentile(k, 10)) if len(k) else 0.0
     return min(0.01 / p10, 0.05 * radius) if p10 > 0 else 0.05 * radius
+
+
+def bounding_sphere(V, directions=32, iterations=2000):
+    """A near-minimal enclosing sphere ``(centre (3,), radius)`` of points ``V (n, 3)``.
+
+    The extreme points along fixed, evenly spread directions are a small set whose
+    minimal sphere is approximated by Badoiu-Clarkson iterations; the radius is then
+    the largest distance from that centre to any point, so every point is enclosed.
+    """
+    V = np.asarray(V, dtype=np.float64)
+    i = np.arange(directions) + 0.5
+    z = 1 - 2 * i / directions
+    phi = np.pi * (1 + 5 ** 0.5) * i
+    dirs = np.stack([np.sqrt(1 - z * z) * np.cos(phi), np.sqrt(1 - z * z) * np.sin(phi), z], 1)
+    proj = dirs @ V.T  # (directions, n): row-wise reductions are fast
+    P = V[np.unique(np.concatenate([proj.argmax(1), proj.argmin(1)]))]
+    c = P.mean(0)
+    for k in range(1, iterations + 1):
+        far = P[np.argmax(((P - c) ** 2).sum(1))]
+        c = c + (far - c) / (k + 1)
+    return c, float(np.sqrt(((V - c) ** 2).sum(1).max()))
 
 
 def dir_curvature(k1, k2, e1, e2, x):

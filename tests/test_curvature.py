@@ -385,8 +385,8 @@ def test_scale_invariance(s):
 def test_feature_size():
     V, F = sphere(2.0, 3)
     k = np.full(len(V), 0.5)
-    assert cv.feature_size(V, k, k) == pytest.approx(min(0.01 / 0.5, 0.05 * 2 * np.sqrt(3)))
-    assert cv.feature_size(V, 0 * k, 0 * k) == pytest.approx(0.05 * 2 * np.sqrt(3))  # flat: radius term
+    assert cv.feature_size(V, k, k) == pytest.approx(min(0.01 / 0.5, 0.05 * 2.0))
+    assert cv.feature_size(V, 0 * k, 0 * k) == pytest.approx(0.05 * 2.0, rel=1e-3)  # flat: bounding-sphere radius
     big = np.random.default_rng(0).normal(size=(50_000, 3))
     kk = np.abs(np.random.default_rng(1).normal(size=50_000)) + 100
     fs = cv.feature_size(big, kk, kk)

@@ -5,7 +5,7 @@ Thresholds are dimensionless numbers times powers of the mesh's feature size fs
 """
 import numpy as np
 
-from ..isolines import extrema_crossings, zero_crossings
+from ..isolines import clip_by_test, extrema_crossings, zero_crossings
 
 
 def _front_faces(fields):
@@ -25,8 +25,9 @@ def suggestive_contours(fields):
     test = num - den * fields.options["sc_threshold"] / fs2
     fade = num / np.maximum(num + den * 0.03 / fs2, 1e-300)
     strength = np.clip(np.where(num > 0, fade, 0.0), 0.0, 1.0)
-    return zero_crossings(s.vertices, s.faces, s.face_edges, fields.kr_sin2, g=test,
-                          attrs={"strength": strength}, face_mask=_front_faces(fields))
+    seg = zero_crossings(s.vertices, s.faces, s.face_edges, fields.kr_sin2, g=test,
+                         attrs={"strength": strength, "ndotv": fields.ndotv}, face_mask=_front_faces(fields))
+    return clip_by_test(seg, "ndotv")  # front-facing parts only
 
 
 def _ridges(fields, sign):
