@@ -14,3 +14,21 @@ def shared_mesh(name):
     if not os.path.exists(path):
         pytest.skip(f"shared mesh {name} not available ({SHARED_MESHES})")
     return path
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """With LINES3D_ACCURACY=path, write the gated cases' figures as a Markdown table."""
+    path = os.environ.get("LINES3D_ACCURACY")
+    if not path:
+        return
+    import metrics
+
+    rows = ["| case | mean (h) | p95 (h) | precision@1h | coverage@1h |", "|---|---|---|---|---|"]
+    for label, m in sorted(metrics.RECORDED, key=lambda r: r[0]):
+        rows.append(f"| {label} | {m['mean']:.3f} | {m['p95']:.3f} | {m['precision']:.3f} | {m['coverage']:.3f} |")
+    head = ("# Accuracy of the curvature line classes\n\nMade by `LINES3D_ACCURACY=docs/accuracy.md pytest "
+            "tests/test_curvature_lines.py` with the library's default options. Distances are in mean edge lengths h "
+            "of jittered (0.02 h) and rotated meshes; the gates are mean <= 0.5 h, p95 <= 1.5 h, precision and "
+            "coverage >= 0.9 (apparent ridges: mean <= 0.75 h, precision >= 0.85).\n\n")
+    with open(path, "w") as fh:
+        fh.write(head + "\n".join(rows) + "\n")

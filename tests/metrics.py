@@ -388,3 +388,12 @@ def torus_suggestive_contour(R, r, view_dir=None, eye=None, nu=2001, nv=1001):
         curves.append({"p": f["p"], "uv": uv, "ndotv": f["ndotv"], "Dw_kr": num, "Dw_kr_closed": closed,
                        "tan_theta": tan, "kr": f["kr"]})
     return curves
+
+
+#: (case, metrics) of every gated case in this run, for the accuracy table (see conftest.py).
+RECORDED = []
+
+
+def record(label, m):
+    """Remember one gated case's figures for the accuracy table."""
+    RECORDED.append((label, dict(m)))

@@ -78,6 +78,7 @@ def gate(label, m, *, mean=MEAN_GATE, p95=P95_GATE, precision=PRECISION_GATE, co
     if coverage_of is not None:
         text += f"; gated coverage {cov:.4f} (of {coverage_of['locus_length']:.0f}h)"
     text += f" {note}".rstrip()
+    metrics.record(label, dict(m, coverage=cov))
     print(text)
     assert not misses, f"{text}\n  FAILED: {'; '.join(misses)}"
 
