@@ -11,6 +11,7 @@ import lines3d
 from lines3d.png import render_png
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+KINDS = ["contours", "suggestive_contours", "creases", "boundaries"]
 VIEWS = {"vase": (0.45, 0.35, 1.0), "bolt": (0.6, 0.5, 1.0), "torus": (0.2, 0.8, 1.0)}
 
 
@@ -19,7 +20,7 @@ def main(out=os.path.join(HERE, "..", "docs", "examples.png")):
     for name, direction in VIEWS.items():
         mesh = lines3d.examples.mesh(name)
         cam = lines3d.Camera.fit(mesh, direction=direction, width=400, height=400)
-        drawing = lines3d.extract(mesh, cam, lines=list(lines3d.kinds()))
+        drawing = lines3d.extract(mesh, cam, lines=KINDS)
         tiles.append(Image.open(io.BytesIO(render_png(drawing))))
     sheet = Image.new("RGB", (400 * len(tiles), 400), "white")
     for i, tile in enumerate(tiles):
