@@ -55,6 +55,14 @@ class Segments:
                         {n: np.concatenate([p.attrs[n] for p in parts]) for n in sorted(names)})
 
 
+def _with_test(attrs, g):
+    """The attributes to interpolate, with the test ``g`` carried along as ``_g``."""
+    attrs = dict(attrs or {})
+    if g is not None:
+        attrs["_g"] = g
+    return attrs
+
+
 def zero_crossings(vertices, faces, face_edges, f, g=None, attrs=None, face_mask=None):
     """Segments of the zero set of ``f`` inside each face, kept where ``g > 0``.
 
@@ -79,9 +87,7 @@ def zero_crossings(vertices, faces, face_edges, f, g=None, attrs=None, face_mask
     -------
     Segments
     """
-    attrs = dict(attrs or {})
-    if g is not None:
-        attrs["_g"] = g
+    attrs = _with_test(attrs, g)
     fc = f[faces]
     code = (fc >= 0) @ np.array([1, 2, 4])
     odd = _ODD_CORNER[code]
@@ -104,9 +110,7 @@ def zero_crossings(vertices, faces, face_edges, f, g=None, attrs=None, face_mask
     vals = {n: np.stack([v[lo] + lam * (v[hi] - v[lo]) for (lo, hi), lam in zip(ends, lams)], axis=1)
             for n, v in attrs.items()}
     seg = Segments(pts, keys, idx.astype(np.int64), vals)
-    if g is None:
-        return seg
-    return clip_by_test(seg, "_g")
+    return seg if g is None else clip_by_test(seg, "_g")
 
 
 def clip_by_test(seg: Segments, name):
@@ -172,9 +176,7 @@ def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, att
     -------
     Segments
     """
-    attrs = dict(attrs or {})
-    if g is not None:
-        attrs["_g"] = g
+    attrs = _with_test(attrs, g)
     T = slope[:, None] * direction
     idx = np.arange(len(faces)) if face_mask is None else np.flatnonzero(face_mask)
     fv = faces[idx]
@@ -209,6 +211,4 @@ def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, att
                                   idx[three],
                                   {n: np.stack([v[three, k], v[three].mean(axis=1)], axis=1) for n, v in vals.items()}))
     seg = Segments.concatenate(parts) if parts else Segments.empty(attrs)
-    if g is None:
-        return seg
-    return clip_by_test(seg, "_g")
+    return seg if g is None else clip_by_test(seg, "_g")
