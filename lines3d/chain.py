@@ -93,39 +93,12 @@ def chain(seg: Segments) -> Polylines:
     pair = np.flatnonzero(degree == 2)
     a, b = order[first[pair]], order[first[pair] + 1]
     partner[a], partner[b] = b, a
-    ends = _walk(partner, s)
-    # ends: list of (entry-end sequence, closed)
+    from .kernels import compiled
+
+    order, starts, closed = compiled()["_walk"](partner, s)
+    # each polyline: its first segment's entry end, then every segment's exit end
+    take = np.insert(order ^ 1, starts[:-1], order[starts[:-1]])
+    offsets = starts + np.arange(len(starts))
     pts = seg.points.reshape(-1, 3)
-    attrs = {k: v.reshape(-1) for k, v in seg.attrs.items()}
-    take, offsets, closed = [], [0], []
-    for path, is_closed in ends:
-        path = np.asarray(path, np.int64)
-        idx = np.concatenate([path[:1], path ^ 1])
-        take.append(idx)
-        offsets.append(offsets[-1] + len(idx))
-        closed.append(is_closed)
-    take = np.concatenate(take)
-    return Polylines(pts[take], np.asarray(offsets, np.int64), {k: v[take] for k, v in attrs.items()},
-                     np.asarray(closed, bool))
-
-
-def _walk(partner, s):
-    """Follow partner links from each open end, then around the remaining loops."""
-    partner = partner.tolist()
-    visited = [False] * s
-    paths = []
-    starts = [e for e in range(2 * s) if partner[e] < 0]
-    for closed_pass, candidates in ((False, starts), (True, range(0, 2 * s, 2))):
-        for e in candidates:
-            if visited[e >> 1]:
-                continue
-            path = []
-            while True:
-                visited[e >> 1] = True
-                path.append(e)
-                nxt = partner[e ^ 1]
-                if nxt < 0 or visited[nxt >> 1]:
-                    break
-                e = nxt
-            paths.append((path, closed_pass))
-    return paths
+    return Polylines(pts[take], offsets.astype(np.int64), {k: v.reshape(-1)[take] for k, v in seg.attrs.items()},
+                     closed.astype(bool))

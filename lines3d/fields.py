@@ -31,12 +31,11 @@ class ViewFields:
         """(ns,) n . v at the smooth vertices."""
         return np.einsum("ij,ij->i", self.surface.normals, self.view)
 
-    @cached_property
-    def face_facing(self):
-        """(m,) n_f . (eye - p_f): positive on front faces (perspective), n_f . v (orthographic)."""
+    def facing(self, faces):
+        """(k,) n_f . v at the centroids of the given faces (k,) int: positive on front faces."""
         m = self.mesh
-        centroid = m.vertices[m.faces].mean(axis=1)
-        return np.einsum("ij,ij->i", m.face_normals, self.camera.view_vectors(centroid))
+        centroid = m.vertices[m.faces[faces]].mean(axis=1)
+        return np.einsum("ij,ij->i", m.face_normals[faces], self.camera.view_vectors(centroid))
 
     # --- curvature-based fields (need the mesh's cached curvature) ------------------
     @cached_property
@@ -122,21 +121,9 @@ class ViewFields:
 
     def vertex_gradient(self, f):
         """(ns, 3) area-weighted average of the per-face gradients of a per-vertex field f (ns,)."""
+        from .kernels import compiled
+
         s = self.surface
-        V, F = s.vertices, s.faces
-        p = V[F]
-        n2a = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # normal * 2 area
-        a2 = np.einsum("ij,ij->i", n2a, n2a)
-        fv = f[F]
-        grad = np.zeros((len(F), 3))
-        for k in range(3):
-            edge = p[:, (k + 2) % 3] - p[:, (k + 1) % 3]  # opposite corner k
-            grad += fv[:, k, None] * np.cross(n2a, edge)
-        grad = np.divide(grad, a2[:, None], out=np.zeros_like(grad), where=a2[:, None] > 0)
-        w = np.sqrt(a2)
-        acc = np.zeros((len(V), 3))
-        wsum = np.zeros(len(V))
-        for k in range(3):
-            np.add.at(acc, F[:, k], grad * w[:, None])
-            np.add.at(wsum, F[:, k], w)
-        return np.divide(acc, wsum[:, None], out=np.zeros_like(acc), where=wsum[:, None] > 0)
+        out = np.empty((len(s.vertices), 3))
+        compiled()["_vertex_gradient"](s.vertices, s.faces, np.ascontiguousarray(f, dtype=np.float64), out)
+        return out

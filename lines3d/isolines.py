@@ -94,6 +94,8 @@ def zero_crossings(vertices, faces, face_edges, f, g=None, attrs=None, face_mask
     hit = odd >= 0
     if face_mask is not None:
         hit &= face_mask
+    if g is not None:  # a face whose test fails at all three corners keeps nothing
+        hit &= (g[faces] > 0).any(axis=1)
     idx = np.flatnonzero(hit)
     odd = odd[hit]
     fv = faces[idx]
@@ -177,38 +179,20 @@ def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, att
     Segments
     """
     attrs = _with_test(attrs, g)
-    T = slope[:, None] * direction
-    idx = np.arange(len(faces)) if face_mask is None else np.flatnonzero(face_mask)
-    fv = faces[idx]
-    # side k joins corners k and k+1, taken from the lower to the higher vertex index so that
-    # both faces of an edge compute the bitwise same crossing
-    nxt = np.roll(fv, -1, axis=1)
-    i, j = np.minimum(fv, nxt), np.maximum(fv, nxt)
-    Ti, Tj = T[i], T[j]
-    d = vertices[j] - vertices[i]
-    away = (np.einsum("fkc,fkc->fk", Ti, d) < 0) & (np.einsum("fkc,fkc->fk", Tj, d) > 0)
-    cross = (np.einsum("fkc,fkc->fk", Ti, Tj) <= 0) & ~away
-    ni, nj = np.abs(slope[i]), np.abs(slope[j])
-    tot = ni + nj
-    lam = np.divide(ni, tot, out=np.full(ni.shape, 0.5), where=tot > 0)
-    count = cross.sum(axis=1)
-    pts = vertices[i] + lam[..., None] * d
-    vals = {n: v[i] + lam * (v[j] - v[i]) for n, v in attrs.items()}
-    keys = face_edges[idx]
-    parts = []
-    two = np.flatnonzero(count == 2)
-    if len(two):
-        side = np.argsort(~cross[two], axis=1, kind="stable")[:, :2]
-        r = two[:, None]
-        parts.append(Segments(pts[r, side], keys[r, side].astype(np.int64), idx[two],
-                              {n: v[r, side] for n, v in vals.items()}))
-    three = np.flatnonzero(count == 3)
-    if len(three):
-        c = pts[three].mean(axis=1)
-        for k in range(3):
-            parts.append(Segments(np.stack([pts[three, k], c], axis=1),
-                                  np.stack([keys[three, k], np.full(len(three), -1)], axis=1).astype(np.int64),
-                                  idx[three],
-                                  {n: np.stack([v[three, k], v[three].mean(axis=1)], axis=1) for n, v in vals.items()}))
-    seg = Segments.concatenate(parts) if parts else Segments.empty(attrs)
+    from .kernels import compiled
+
+    T = np.ascontiguousarray(slope[:, None] * direction)
+    keep = np.ones(len(faces), bool) if face_mask is None else face_mask.copy()
+    if g is not None:  # a face whose test fails at all three corners keeps nothing
+        keep &= (g[faces] > 0).any(axis=1)
+    idx = np.flatnonzero(keep)
+    names = list(attrs)
+    A = np.ascontiguousarray(np.stack([attrs[n] for n in names], 1) if names else np.zeros((len(vertices), 0)),
+                             dtype=np.float64)
+    cap = 3 * len(idx)
+    pts, keys = np.empty((cap, 2, 3)), np.empty((cap, 2), np.int64)
+    face, vals = np.empty(cap, np.int64), np.empty((cap, 2, A.shape[1]))
+    n = compiled()["_extrema"](np.ascontiguousarray(vertices, dtype=np.float64), faces, face_edges, T,
+                               np.ascontiguousarray(slope, dtype=np.float64), A, idx, pts, keys, face, vals)
+    seg = Segments(pts[:n], keys[:n], face[:n], {name: vals[:n, :, c] for c, name in enumerate(names)})
     return seg if g is None else clip_by_test(seg, "_g")

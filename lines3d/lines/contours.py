@@ -18,10 +18,10 @@ def contours(fields):
     smooth = zero_crossings(s.vertices, s.faces, s.face_edges, fields.ndotv, g=fields.kr_sin2,
                             attrs={"strength": np.ones(len(s.vertices))})
     m = fields.mesh
-    facing = fields.face_facing
-    f1, f2 = m.edge_faces[:, 0], m.edge_faces[:, 1]
-    crease = m.crease_edges(fields.options["crease_angle"]) & (f2 >= 0)
-    sil = crease & (np.sign(facing[f1]) != np.sign(facing[np.maximum(f2, 0)]))
+    crease = np.flatnonzero(m.crease_edges(fields.options["crease_angle"]) & (m.edge_faces[:, 1] >= 0))
+    f1, f2 = m.edge_faces[crease, 0], m.edge_faces[crease, 1]
+    sil = np.zeros(len(m.edges), bool)
+    sil[crease] = np.sign(fields.facing(f1)) != np.sign(fields.facing(f2))
     edges = edge_segments(m.vertices, m.edges, sil, {"strength": np.ones(len(sil))})
     # a crease contour meets the smooth contour at a crease vertex, which the two key spaces
     # do not share; that junction is left as two polyline ends.
