@@ -1,12 +1,15 @@
 """The validated triangle mesh and its cached, view-independent fields."""
 from __future__ import annotations
 
+import logging
 import os
 from functools import cached_property
 
 import numpy as np
 
 from .errors import MeshError, MeshFileError
+
+log = logging.getLogger("lines3d")
 
 
 def _frozen(a):
@@ -337,7 +340,26 @@ def load(path) -> Mesh:
     except MeshError as exc:
         raise MeshFileError(f"cannot read mesh file {path}: {exc}") from None
     _check_complete(path, mesh)
-    return mesh
+    return weld(mesh)
+
+
+def weld(mesh: Mesh) -> Mesh:
+    """Join corners that sit on identical vertex positions (STL soups, OBJ texture seams).
+
+    The vertex array is kept as it is, in its order; faces are re-pointed to the first
+    vertex at each position, so the copies become unreferenced. Returns ``mesh`` itself
+    when no two referenced vertices coincide.
+    """
+    V = mesh.vertices
+    _, first, inverse = np.unique(V, axis=0, return_index=True, return_inverse=True)
+    canonical = first[inverse.reshape(-1)]
+    if np.array_equal(canonical, np.arange(len(V))):
+        return mesh
+    F = canonical[mesh.faces]
+    if np.array_equal(F, mesh.faces):
+        return mesh
+    log.info("welded %d duplicated vertex positions", int(len(V) - len(first)))
+    return Mesh(V, F)
 
 
 def _check_complete(path, mesh):
