@@ -50,8 +50,8 @@ class Polylines:
         """The polylines where ``mask`` (P,) is True."""
         idx = np.flatnonzero(mask)
         counts = np.diff(self.offsets)[idx]
-        take = np.concatenate([np.arange(self.offsets[i], self.offsets[i + 1]) for i in idx]) if len(idx) else \
-            np.zeros(0, np.int64)
+        start = np.repeat(self.offsets[idx] - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+        take = start + np.arange(int(counts.sum()))
         return Polylines(self.points[take], np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
                          {k: v[take] for k, v in self.attrs.items()}, self.closed[idx])
 

@@ -37,36 +37,52 @@ class SmoothSurface:
     """
 
     def __init__(self, mesh: "Mesh", crease_edges):
-        m = len(mesh.faces)
-        corner = np.arange(3 * m).reshape(m, 3)
-        # two faces sharing a smooth manifold edge share its two end corners
-        keep = (mesh.edge_face_count == 2) & ~crease_edges
-        e = np.flatnonzero(keep)
-        f1, f2 = mesh.edge_faces[e, 0], mesh.edge_faces[e, 1]
-        links = []
-        for end in (0, 1):
-            v = mesh.edges[e, end]
-            c1 = corner[f1, np.argmax(mesh.faces[f1] == v[:, None], axis=1)]
-            c2 = corner[f2, np.argmax(mesh.faces[f2] == v[:, None], axis=1)]
-            links.append((c1, c2))
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
+        F = mesh.faces
+        m = len(F)
+        corner_vertex = F.reshape(-1)
+        # Only vertices on a crease or non-manifold edge can fall apart into several sectors; every
+        # other referenced vertex stays one smooth vertex, so the corner graph is built for those few.
+        cut = crease_edges | (mesh.edge_face_count > 2)
+        special = np.zeros(len(mesh.vertices), bool)
+        special[mesh.edges[cut].reshape(-1)] = True
+        plain = mesh.referenced_vertices & ~special
+        sid = np.full(3 * m, -1, np.int64)
+        plain_id = np.cumsum(plain) - 1
+        on_plain = plain[corner_vertex]
+        sid[on_plain] = plain_id[corner_vertex[on_plain]]
+        n_plain = int(plain.sum())
+        special_corners = np.flatnonzero(~on_plain)
+        if len(special_corners):
+            # two faces sharing a smooth manifold edge share its end corners at special vertices
+            e = np.flatnonzero((mesh.edge_face_count == 2) & ~crease_edges & special[mesh.edges].any(axis=1))
+            f1, f2 = mesh.edge_faces[e, 0], mesh.edge_faces[e, 1]
+            a, b = [], []
+            for end in (0, 1):
+                v = mesh.edges[e, end]
+                on = special[v]
+                c1 = 3 * f1[on] + np.argmax(F[f1[on]] == v[on, None], axis=1)
+                c2 = 3 * f2[on] + np.argmax(F[f2[on]] == v[on, None], axis=1)
+                a.append(c1)
+                b.append(c2)
+            from scipy.sparse import coo_matrix
+            from scipy.sparse.csgraph import connected_components
 
-        a = np.concatenate([l[0] for l in links])
-        b = np.concatenate([l[1] for l in links])
-        # corners of one original vertex only ever link to each other, so components never mix vertices
-        graph = coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(3 * m, 3 * m))
-        _, label = connected_components(graph, directed=False)
-        uniq, sid = np.unique(label, return_inverse=True)
-        self.faces = _frozen(sid.reshape(m, 3).astype(np.int64))
-        ns = len(uniq)
+            local = np.full(3 * m, -1, np.int64)
+            local[special_corners] = np.arange(len(special_corners))
+            a, b = local[np.concatenate(a)], local[np.concatenate(b)]
+            k = len(special_corners)
+            # corners of one vertex only link to each other, so no component mixes vertices
+            _, label = connected_components(coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(k, k)),
+                                            directed=False)
+            sid[special_corners] = n_plain + np.unique(label, return_inverse=True)[1].reshape(-1)
+        self.faces = _frozen(sid.reshape(m, 3))
+        ns = int(sid.max()) + 1
         parent = np.empty(ns, np.int64)
-        parent[sid] = mesh.faces.reshape(-1)
+        parent[sid] = corner_vertex
         self.parent = _frozen(parent)
         self.vertices = _frozen(mesh.vertices[parent])
-        weighted = np.repeat(mesh.face_normals * mesh.face_areas[:, None], 3, axis=0)
-        acc = np.zeros((ns, 3))
-        np.add.at(acc, sid, weighted)
+        weighted = np.repeat(mesh._face_cross, 3, axis=0)  # normal * 2 area
+        acc = np.stack([np.bincount(sid, weighted[:, c], minlength=ns) for c in range(3)], axis=1)
         self.normals = _frozen(_unit(acc))
         self.edges, self.face_edges, self.edge_face_count = (_frozen(x) for x in _edge_topology(self.faces))
         lengths = np.linalg.norm(self.vertices[self.edges[:, 0]] - self.vertices[self.edges[:, 1]], axis=1)
@@ -104,13 +120,27 @@ class Curvature:
         return cls(k1, k2, e1, e2, C, cv.feature_size(V, k1, k2))
 
 
-def _edge_topology(faces):
-    """Unique undirected edges (e, 2), face_edges (m, 3) for corners (k, k+1), faces per edge (e,)."""
-    half = np.stack([faces, np.roll(faces, -1, axis=1)], axis=-1).reshape(-1, 2)
-    key = np.sort(half, axis=1)
-    edges, inverse = np.unique(key, axis=0, return_inverse=True)
-    inverse = inverse.reshape(-1)
-    return edges, inverse.reshape(-1, 3), np.bincount(inverse, minlength=len(edges))
+def _edge_topology(faces, with_order=False):
+    """Unique undirected edges (e, 2), face_edges (m, 3) for corners (k, k+1), faces per edge (e,).
+
+    With ``with_order``, also the half-edges (3m,) sorted by edge (stable), from the same sort.
+    """
+    a = faces.reshape(-1)
+    b = np.roll(faces, -1, axis=1).reshape(-1)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    n = int(faces.max()) + 1 if faces.size else 1
+    key = lo * n + hi
+    order = np.argsort(key, kind="stable")  # one int64 sort serves unique edges and their half-edges
+    sorted_key = key[order]
+    new = np.empty(len(key), bool)
+    new[:1] = True
+    new[1:] = sorted_key[1:] != sorted_key[:-1]
+    inverse = np.empty(len(key), np.int64)
+    inverse[order] = np.cumsum(new) - 1
+    uniq = sorted_key[new]
+    edges = np.stack([uniq // n, uniq % n], axis=1)
+    out = edges, inverse.reshape(-1, 3), np.bincount(inverse, minlength=len(edges))
+    return out + (order,) if with_order else out
 
 
 class Mesh:
@@ -175,14 +205,19 @@ class Mesh:
     # --- topology -----------------------------------------------------------------
     @cached_property
     def _topology(self):
-        edges, face_edges, count = _edge_topology(self.faces)
-        order = np.argsort(face_edges.reshape(-1), kind="stable")
-        first = np.searchsorted(face_edges.reshape(-1)[order], np.arange(len(edges)))
-        edge_faces = np.full((len(edges), 2), -1, np.int64)
-        edge_faces[:, 0] = order[first] // 3
+        edges, face_edges, count, order = _edge_topology(self.faces, with_order=True)
+        first = np.concatenate([[0], np.cumsum(count)[:-1]])
         two = count >= 2
-        edge_faces[two, 1] = order[first[two] + 1] // 3
-        return _frozen(edges), _frozen(face_edges), _frozen(count), _frozen(edge_faces)
+        # the first two half-edges of each edge: face = half-edge // 3
+        h = np.full((len(edges), 2), -1, np.int64)
+        h[:, 0] = order[first]
+        h[two, 1] = order[first[two] + 1]
+        edge_faces = np.where(h >= 0, h // 3, -1)
+        # does each half-edge run from the lower to the higher vertex index?
+        F = self.faces
+        rising = (F < np.roll(F, -1, axis=1)).reshape(-1)
+        consistent = two & (rising[h[:, 0]] != rising[np.maximum(h[:, 1], 0)])
+        return _frozen(edges), _frozen(face_edges), _frozen(count), _frozen(edge_faces), _frozen(consistent)
 
     @property
     def edges(self):
@@ -221,20 +256,11 @@ class Mesh:
         two = f2 >= 0
         n1 = self.face_normals[f1]
         n2 = self.face_normals[np.where(two, f2, f1)]
-        flip = two & ~self._opposite_winding(f1, f2)
+        flip = two & ~self._topology[4]  # a neighbour wound the other way: compare -n2
         d = np.einsum("ij,ij->i", n1, n2)
         d = np.where(flip, -d, d)
         ok = two & (np.linalg.norm(n1, axis=1) > 0) & (np.linalg.norm(n2, axis=1) > 0)
         return _frozen(np.where(ok, np.arccos(np.clip(d, -1.0, 1.0)), 0.0))
-
-    def _opposite_winding(self, f1, f2):
-        """(e,) True where the edge runs in opposite directions in faces f1 and f2 (consistent winding)."""
-        a = self.edges[:, 0]
-        def direction(f):
-            fk = self.faces[np.maximum(f, 0)]
-            k = np.argmax(fk == a[:, None], axis=1)
-            return fk[np.arange(len(f)), (k + 1) % 3] == self.edges[:, 1]
-        return direction(f1) != direction(f2)
 
     def crease_edges(self, angle):
         """(e,) bool: two-face edges whose dihedral deviation exceeds ``angle`` degrees."""
