@@ -55,6 +55,21 @@ class Segments:
                         {n: np.concatenate([p.attrs[n] for p in parts]) for n in sorted(names)})
 
 
+def candidate_faces(faces, f=None, g=None, all_positive=False):
+    """(m,) bool, in one pass over the faces: f changes sign over the face (or, with
+    ``all_positive``, f > 0 at all three corners; no condition when f is None), and g > 0
+    at one corner at least (when g is given)."""
+    from .kernels import compiled
+
+    if f is None:
+        f, all_positive = np.ones(int(faces.max()) + 1 if faces.size else 1), True
+    out = np.empty(len(faces), bool)
+    compiled()["_faces_where"](faces, np.ascontiguousarray(f, dtype=np.float64),
+                               np.zeros(0) if g is None else np.ascontiguousarray(g, dtype=np.float64),
+                               bool(all_positive), out)
+    return out
+
+
 def _with_test(attrs, g):
     """The attributes to interpolate, with the test ``g`` carried along as ``_g``."""
     attrs = dict(attrs or {})
@@ -88,17 +103,14 @@ def zero_crossings(vertices, faces, face_edges, f, g=None, attrs=None, face_mask
     Segments
     """
     attrs = _with_test(attrs, g)
-    fc = f[faces]
-    code = (fc >= 0) @ np.array([1, 2, 4])
-    odd = _ODD_CORNER[code]
-    hit = odd >= 0
+    # faces where f changes sign and the test holds at a corner at least (a face whose test
+    # fails at all three corners keeps nothing)
+    hit = candidate_faces(faces, f, g)
     if face_mask is not None:
         hit &= face_mask
-    if g is not None:  # a face whose test fails at all three corners keeps nothing
-        hit &= (g[faces] > 0).any(axis=1)
     idx = np.flatnonzero(hit)
-    odd = odd[hit]
     fv = faces[idx]
+    odd = _ODD_CORNER[(f[fv] >= 0) @ np.array([1, 2, 4])]
     k0, k1, k2 = odd, (odd + 1) % 3, (odd + 2) % 3
     r = np.arange(len(idx))
     a, b, c = fv[r, k0], fv[r, k1], fv[r, k2]
@@ -184,7 +196,7 @@ def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, att
     T = np.ascontiguousarray(slope[:, None] * direction)
     keep = np.ones(len(faces), bool) if face_mask is None else face_mask.copy()
     if g is not None:  # a face whose test fails at all three corners keeps nothing
-        keep &= (g[faces] > 0).any(axis=1)
+        keep &= candidate_faces(faces, g=g)
     idx = np.flatnonzero(keep)
     names = list(attrs)
     A = np.ascontiguousarray(np.stack([attrs[n] for n in names], 1) if names else np.zeros((len(vertices), 0)),

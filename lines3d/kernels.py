@@ -8,7 +8,7 @@ import threading
 
 import numpy as np
 
-_NAMES = ("_walk", "_vertex_gradient", "_extrema")
+_NAMES = ("_walk", "_vertex_gradient", "_extrema", "_faces_where")
 _COMPILED = False
 _LOCK = threading.Lock()
 
@@ -154,3 +154,23 @@ def _extrema(V, F, FE, T, slope, A, faces, out_pts, out_keys, out_face, out_attr
                 out_face[s] = t
                 s += 1
     return s
+
+
+def _faces_where(F, f, g, need_all_positive, out):
+    """Candidate faces, in one pass: out[t] is True where
+
+    - f changes sign over face t (f >= 0 counts as positive), or, with
+      ``need_all_positive``, f > 0 at all three corners; and
+    - g > 0 at one corner at least (g of length 0: no test).
+    """
+    test = g.shape[0] > 0
+    for t in range(F.shape[0]):
+        a, b, c = F[t, 0], F[t, 1], F[t, 2]
+        if need_all_positive:
+            ok = f[a] > 0 and f[b] > 0 and f[c] > 0
+        else:
+            pa, pb, pc = f[a] >= 0, f[b] >= 0, f[c] >= 0
+            ok = not (pa == pb and pb == pc)
+        if ok and test:
+            ok = g[a] > 0 or g[b] > 0 or g[c] > 0
+        out[t] = ok

@@ -5,12 +5,12 @@ Thresholds are dimensionless numbers times powers of the mesh's feature size fs
 """
 import numpy as np
 
-from ..isolines import clip_by_test, extrema_crossings, zero_crossings
+from ..isolines import candidate_faces, clip_by_test, extrema_crossings, zero_crossings
 
 
 def _front_faces(fields):
     """(m,) faces with at least one front-facing vertex (n.v > 0)."""
-    return (fields.ndotv[fields.surface.faces] > 0).any(axis=1)
+    return candidate_faces(fields.surface.faces, g=fields.ndotv)
 
 
 def suggestive_contours(fields):
@@ -34,7 +34,7 @@ def _ridges(fields, sign):
     s, c = fields.surface, fields.curvature
     threshold = fields.options["ridge_threshold"] / c.feature_size
     k = sign * c.k1
-    ok = (k[s.faces] > 0).all(axis=1)
+    ok = candidate_faces(s.faces, k, k - threshold, all_positive=True)
     strength = np.clip((k - threshold) / np.maximum(k, 1e-300), 0.0, 1.0)
     return extrema_crossings(s.vertices, s.faces, s.face_edges, sign * c.C[:, 0], c.e1, g=k - threshold,
                              attrs={"strength": strength}, face_mask=ok)
