@@ -93,31 +93,14 @@ class ViewFields:
         which t1 is the unit vector of. Also returns the stretch |P^-1 s1| (ns,), so a
         surface derivative along t1 times the stretch is the derivative per screen length.
         """
+        from .kernels import compiled
+
         c = self.curvature
         u, w2 = self.frame_view
-        s = np.sqrt(self.sin2)
-        wu = np.divide(u, s, out=np.ones_like(s), where=s > 1e-12)
-        wv = np.divide(w2, s, out=np.zeros_like(s), where=s > 1e-12)
-        sec = 1.0 / np.maximum(np.abs(self.ndotv), 1e-3)
-        g = sec - 1.0
-        Q11, Q12 = c.k1 * (1 + g * wu * wu), c.k1 * g * wu * wv
-        Q21, Q22 = c.k2 * g * wu * wv, c.k2 * (1 + g * wv * wv)
-        a, b, d = Q11 * Q11 + Q21 * Q21, Q11 * Q12 + Q21 * Q22, Q12 * Q12 + Q22 * Q22
-        half = 0.5 * (a - d)
-        lam = 0.5 * (a + d) + np.sqrt(half * half + b * b)
-        # eigenvector of [[a, b], [b, d]] for lam, from the better-conditioned row
-        x1, y1 = b, lam - a
-        x2, y2 = lam - d, b
-        use1 = x1 * x1 + y1 * y1 >= x2 * x2 + y2 * y2
-        sx, sy = np.where(use1, x1, x2), np.where(use1, y1, y2)
-        norm = np.hypot(sx, sy)
-        sx = np.divide(sx, norm, out=np.ones_like(norm), where=norm > 0)
-        sy = np.divide(sy, norm, out=np.zeros_like(norm), where=norm > 0)
-        ws = sx * wu + sy * wv  # P^-1 s = s + (sec - 1) (w . s) w
-        px, py = sx + g * ws * wu, sy + g * ws * wv
-        stretch = np.hypot(px, py)
-        t1 = (px / stretch)[:, None] * c.e1 + (py / stretch)[:, None] * c.e2
-        return np.sqrt(lam), t1, stretch
+        n = len(u)
+        q1, t1, stretch = np.empty(n), np.empty((n, 3)), np.empty(n)
+        compiled()["_view_curvature"](c.k1, c.k2, c.e1, c.e2, u, w2, self.ndotv, q1, t1, stretch)
+        return q1, t1, stretch
 
     def vertex_gradient(self, f):
         """(ns, 3) area-weighted average of the per-face gradients of a per-vertex field f (ns,)."""

@@ -8,7 +8,7 @@ import threading
 
 import numpy as np
 
-_NAMES = ("_walk", "_vertex_gradient", "_extrema", "_faces_where")
+_NAMES = ("_walk", "_vertex_gradient", "_extrema", "_faces_where", "_view_curvature")
 _COMPILED = False
 _LOCK = threading.Lock()
 
@@ -174,3 +174,40 @@ def _faces_where(F, f, g, need_all_positive, out):
         if ok and test:
             ok = g[a] > 0 or g[b] > 0 or g[c] > 0
         out[t] = ok
+
+
+def _view_curvature(k1, k2, e1, e2, u, w2, ndotv, q1, t1, stretch):
+    """Judd et al. 2007 per vertex: q1 = largest singular value of Q = S P^-1, the unit surface
+    direction t1 of P^-1 s1 (s1 its right singular vector) and the stretch |P^-1 s1|.
+
+    In the principal frame with unit tangent view w = (wu, wv): P^-1 = I + (sec - 1) w w^T.
+    """
+    for i in range(k1.shape[0]):
+        s = np.sqrt(u[i] * u[i] + w2[i] * w2[i])
+        if s > 1e-12:
+            wu, wv = u[i] / s, w2[i] / s
+        else:
+            wu, wv = 1.0, 0.0
+        g = 1.0 / max(abs(ndotv[i]), 1e-3) - 1.0
+        q11, q12 = k1[i] * (1 + g * wu * wu), k1[i] * g * wu * wv
+        q21, q22 = k2[i] * g * wu * wv, k2[i] * (1 + g * wv * wv)
+        a, b, d = q11 * q11 + q21 * q21, q11 * q12 + q21 * q22, q12 * q12 + q22 * q22
+        half = 0.5 * (a - d)
+        lam = 0.5 * (a + d) + np.sqrt(half * half + b * b)
+        x1, y1, x2, y2 = b, lam - a, lam - d, b  # eigenvector of [[a, b], [b, d]], better row
+        if x1 * x1 + y1 * y1 >= x2 * x2 + y2 * y2:
+            sx, sy = x1, y1
+        else:
+            sx, sy = x2, y2
+        nrm = np.sqrt(sx * sx + sy * sy)
+        if nrm > 0:
+            sx, sy = sx / nrm, sy / nrm
+        else:
+            sx, sy = 1.0, 0.0
+        ws = sx * wu + sy * wv
+        px, py = sx + g * ws * wu, sy + g * ws * wv
+        st = np.sqrt(px * px + py * py)
+        q1[i] = np.sqrt(lam)
+        stretch[i] = st
+        for c in range(3):
+            t1[i, c] = (px * e1[i, c] + py * e2[i, c]) / st
