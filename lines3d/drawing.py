@@ -35,7 +35,7 @@ def _kinds():
 
 def kinds():
     """The known line kinds: dict name -> one-line description."""
-    return {name: desc for name, (_, desc) in _kinds().items()}
+    return {name: kind.description for name, kind in _kinds().items()}
 
 
 def _check_lines(lines):
@@ -183,9 +183,18 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
         depth = DepthBuffer.render(camera, mesh.vertices, mesh.faces)
     layers = {}
     for name in names:
-        seg = table[name][0](fields)
-        layers[name] = _layer(chain(seg), camera, depth, opts)
+        layers[name] = _layer(_chained(name, table[name], fields, mesh, opts), camera, depth, opts)
     return Drawing(camera, layers, visibility, opts)
+
+
+def _chained(name, kind, fields, mesh, opts) -> Polylines:
+    """The chained polylines of one kind; view-independent kinds are cached on the mesh."""
+    if kind.view_dependent:
+        return chain(kind.function(fields))
+    key = ("polylines", name, tuple(sorted(opts.items())))
+    if key not in mesh._cache:
+        mesh._cache[key] = chain(kind.function(fields))
+    return mesh._cache[key]
 
 
 def _layer(P: Polylines, camera, depth, opts) -> Layer:
@@ -193,7 +202,7 @@ def _layer(P: Polylines, camera, depth, opts) -> Layer:
 
     if len(P):
         P = densify(P, camera.project(P.points), opts["sample_step"])
-    P.attrs["depth"] = camera.to_view(P.points)[:, 2]
+    P = Polylines(P.points, P.offsets, dict(P.attrs, depth=camera.to_view(P.points)[:, 2]), P.closed)
     if depth is None:
         pieces, label = P, np.ones(len(P), bool)
     else:
