@@ -74,20 +74,28 @@ def split_runs(P: Polylines, label, min_run=2):
     cont = np.r_[run_poly[1:] == run_poly[:-1], False]
     run_end = run_end + cont
     piece_closed = P.closed[run_poly] & ~np.isin(run_poly, run_poly[cont])
-    # a loop split into runs: its last and first runs join when they carry the same label
-    idx = [np.arange(s, e) for s, e in zip(run_start, run_end)]
-    keep = np.ones(len(idx), bool)
-    for p in np.unique(run_poly[cont]):
-        if not P.closed[p]:
-            continue
-        r = np.flatnonzero(run_poly == p)
-        a, b = r[0], r[-1]
-        if label[run_start[a]] == label[run_start[b]]:
-            idx[b] = np.concatenate([idx[b], idx[a][1:]])
-            keep[a] = False
-    idx = [i for i, k in zip(idx, keep) if k]
+    # a loop split into runs: its last run continues into its first when both carry the same label
+    nrun = len(run_start)
+    first_run = np.r_[True, run_poly[1:] != run_poly[:-1]]
+    last_run = np.r_[run_poly[1:] != run_poly[:-1], True]
+    split_loop = P.closed[run_poly] & ~(first_run & last_run)
+    a = np.flatnonzero(first_run & split_loop)  # first run of each split loop
+    b = np.flatnonzero(last_run & split_loop)   # its last run, same order
+    join = label[run_start[a]] == label[run_start[b]]
+    a, b = a[join], b[join]
+    keep = np.ones(nrun, bool)
+    keep[a] = False
+    # each piece is its run's interval, and for a joined last run also the first run minus its first point
+    piece = np.cumsum(keep) - 1
+    iv_start = np.concatenate([run_start[keep], run_start[a] + 1])
+    iv_end = np.concatenate([run_end[keep], run_end[a]])
+    iv_piece = np.concatenate([piece[keep], piece[b]])
+    iv_sub = np.concatenate([np.zeros(int(keep.sum()), np.int64), np.ones(len(a), np.int64)])
+    o = np.lexsort((iv_sub, iv_piece))
+    iv_start, iv_len, iv_piece = iv_start[o], iv_end[o] - iv_start[o], iv_piece[o]
+    take = np.repeat(iv_start - np.concatenate([[0], np.cumsum(iv_len)[:-1]]), iv_len) + np.arange(int(iv_len.sum()))
+    offsets = np.concatenate([[0], np.cumsum(np.bincount(iv_piece, iv_len, minlength=int(keep.sum())))])
+    offsets = offsets.astype(np.int64)
     lab = label[run_start][keep]
     closed = piece_closed[keep]
-    take = np.concatenate(idx)
-    offsets = np.concatenate([[0], np.cumsum([len(i) for i in idx])]).astype(np.int64)
     return Polylines(P.points[take], offsets, {k: v[take] for k, v in P.attrs.items()}, closed), lab
