@@ -1,0 +1,782 @@
+#!/usr/bin/env python
+"""Benchmark harness for lines3d: per-view time, precompute, CLI, memory, scaling, import.
+
+    python benchmarks/bench.py all            # everything (several minutes; ~15-25 min with the 4M mesh)
+    python benchmarks/bench.py perview        # per-view time at 268k and 1M faces, with a per-stage breakdown
+    python benchmarks/bench.py precompute     # mesh.curvature() against libigl's principal_curvature alone
+    python benchmarks/bench.py cli            # `lines3d draw` on the 1M mesh, fresh process each run
+    python benchmarks/bench.py memory         # peak RSS of that CLI run
+    python benchmarks/bench.py scaling        # per-view median at 100k/268k/1M/4M faces, log-log slope
+    python benchmarks/bench.py import         # `import lines3d` in a fresh interpreter
+    python benchmarks/bench.py all --quick    # smoke version: smaller meshes, fewer repeats (~2 min)
+
+Every measurement that touches a mesh runs in a fresh child process (this file, ``_child`` mode), so
+memory and JIT warm-up are clean. Each subcommand prints Markdown tables; ``all`` ends with a summary
+against the targets of the issue. ``--json FILE`` also writes the raw numbers.
+
+The meshes are read from ``../shared/meshes`` relative to the repository root (or ``$LINES3D_MESHES``);
+when that folder is absent the script says so and exits 0. The 4M-face mesh is made on the fly by one
+midpoint subdivision of igea_loop1_1M (``trimesh.remesh.subdivide``) and cached as a binary PLY in
+``$LINES3D_BENCH_CACHE`` (default ``/tmp/lines3d-bench``); ``--no-4m`` skips it.
+
+This script only measures: it never changes the library, and it can be re-run at any time.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+MESHES = Path(os.environ.get("LINES3D_MESHES", ROOT.parent / "shared" / "meshes"))
+CACHE = Path(os.environ.get("LINES3D_BENCH_CACHE", "/tmp/lines3d-bench"))
+
+SIX = ["contours", "suggestive_contours", "ridges", "valleys", "apparent_ridges", "boundaries"]
+CREASE_ANGLE, SMOOTHING = 45.0, 2.0  # lines3d.DEFAULTS; checked against the library in the child
+WIDTH, HEIGHT = 800, 600
+BREAKDOWN_DIRECTION = (0.45, 0.35, 1.0)  # the CLI's default direction
+
+# name -> (file, faces); "igea_4M" is generated
+MESH_FILES = {
+    "nefertiti_100k": "nefertiti.obj",
+    "igea_268k": "igea.ply",
+    "igea_1M": "igea_loop1_1M.ply",
+    "igea_4M": None,
+    # small ones for --quick
+    "spot_6k": "spot.obj",
+    "armadillo_86k": "armadillo.obj",
+}
+
+# Reference figures of the issue (rtsc, single thread, this machine type; Blender Freestyle).
+TARGETS = {
+    "perview_1M_ms": 213.0,
+    "perview_268k_ms": 59.0,
+    "precompute_overhead_frac": 0.25,
+    "cli_1M_s": 8.0,
+    "rss_1M_GB": 1.5,
+    "slope": 1.1,
+    "import_s": 0.5,
+}
+REFERENCE = {
+    "rtsc_view_1M_ms": 213.0, "rtsc_pre_1M_ms": 638.0,
+    "rtsc_view_268k_ms": 59.0, "rtsc_pre_268k_ms": 150.0,
+    "freestyle_1M_s": 11.8, "freestyle_rss_GB": 2.3,
+}
+
+
+# ======================================================================================= utilities
+def median(xs):
+    return statistics.median(xs) if xs else float("nan")
+
+
+def ms(x):
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{1e3 * x:,.0f}"
+
+
+def sec(x, nd=2):
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:,.{nd}f}"
+
+
+def table(title, header, rows, note=None):
+    print(f"\n### {title}\n")
+    print("| " + " | ".join(header) + " |")
+    print("|" + "|".join("---" for _ in header) + "|")
+    for r in rows:
+        print("| " + " | ".join(str(c) for c in r) + " |")
+    if note:
+        print(f"\n{note}")
+    sys.stdout.flush()
+
+
+def directions(n):
+    """n view directions spread over the sphere (Fibonacci spiral), the CLI's default first, none near +-y (up)."""
+    out = [BREAKDOWN_DIRECTION]
+    k = 0
+    golden = math.pi * (3 - math.sqrt(5))
+    while len(out) < n:
+        y = 0.8 * (1 - 2 * (k + 0.5) / max(n, 2))  # |y| <= 0.8: stay clear of the up vector
+        r = math.sqrt(1 - y * y)
+        out.append((round(r * math.cos(golden * k), 4), round(y, 4), round(r * math.sin(golden * k), 4)))
+        k += 1
+    return out[:n]
+
+
+def mesh_path(name):
+    if name == "igea_4M":
+        return CACHE / "igea_subdiv_4M.ply"
+    return MESHES / MESH_FILES[name]
+
+
+def child_env(args, numba_cache_dir=None):
+    env = dict(os.environ)
+    if args.threads:
+        env["NUMBA_NUM_THREADS"] = str(args.threads)
+        env["OMP_NUM_THREADS"] = str(args.threads)
+    if numba_cache_dir:
+        env["NUMBA_CACHE_DIR"] = str(numba_cache_dir)
+    return env
+
+
+def run_child(args, spec, timeout=None):
+    """Run this file in ``_child`` mode in a fresh interpreter; return its JSON result (or None)."""
+    cmd = [sys.executable, str(Path(__file__).resolve()), "_child", json.dumps(spec)]
+    t = time.perf_counter()
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, env=child_env(args),
+                           timeout=timeout or args.timeout)
+    except subprocess.TimeoutExpired:
+        print(f"  [child {spec['task']} {spec.get('name', '')} timed out after {timeout or args.timeout} s]",
+              file=sys.stderr)
+        return None
+    for line in reversed(p.stdout.splitlines()):
+        if line.startswith("RESULT "):
+            res = json.loads(line[7:])
+            res["child_wall_s"] = time.perf_counter() - t
+            return res
+    print(f"  [child {spec['task']} {spec.get('name', '')} failed, exit {p.returncode}]\n{p.stderr[-3000:]}",
+          file=sys.stderr)
+    return None
+
+
+def lines3d_command():
+    """The installed console script next to this interpreter, else ``python -m lines3d``."""
+    exe = Path(sys.executable).parent / "lines3d"
+    if exe.exists():
+        return [str(exe)]
+    found = shutil.which("lines3d")
+    return [found] if found else [sys.executable, "-m", "lines3d"]
+
+
+def timed_process(cmd, env):
+    """Run cmd; return (wall seconds, exit code, peak RSS KiB of that process from wait4, stderr)."""
+    with tempfile.TemporaryFile() as err:
+        t = time.perf_counter()
+        p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err, env=env)
+        _, status, ru = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t
+        p.returncode = os.waitstatus_to_exitcode(status)  # tell Popen it was reaped
+        err.seek(0)
+        return wall, p.returncode, ru.ru_maxrss, err.read().decode("utf-8", "replace")[-2000:]
+
+
+# ================================================================================= child processes
+def _profile_rows(prof, top, roots=("lines3d",), extra=()):
+    """Top functions of a cProfile run by inclusive time: lines3d's own functions, plus named extras."""
+    import pstats
+
+    st = pstats.Stats(prof)
+    rows = []
+    for (fn, line, name), (cc, nc, tt, ct, callers) in st.stats.items():
+        in_pkg = any(f"{os.sep}{r}{os.sep}" in fn for r in roots)
+        if in_pkg:
+            rel = fn.split(f"{os.sep}lines3d{os.sep}", 1)[-1]
+            label = f"{rel[:-3] if rel.endswith('.py') else rel}:{name}"
+            if name.startswith(("__", "<")):  # __init__, <listcomp>: say which one
+                label += f"@{line}"
+        elif any(e in name for e in extra):
+            label = name.strip("<>").replace("built-in method ", "")
+        else:
+            continue
+        rows.append({"fn": label, "calls": nc, "cum_s": ct, "self_s": tt})
+    rows.sort(key=lambda r: -r["cum_s"])
+    return rows[:top]
+
+
+def child_perview(spec):
+    import resource
+
+    t0 = time.perf_counter()
+    import lines3d
+    import_s = time.perf_counter() - t0
+    from lines3d.mesh import Curvature
+
+    assert lines3d.DEFAULTS["crease_angle"] == CREASE_ANGLE and lines3d.DEFAULTS["smoothing"] == SMOOTHING
+    out = {"import_s": import_s}
+    t = time.perf_counter()
+    mesh = lines3d.load(spec["path"])
+    out["load_s"] = time.perf_counter() - t
+    out["faces"], out["vertices"] = len(mesh.faces), len(mesh.vertices)
+    out["rss_after_load_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+    c0 = Curvature.computed
+    t = time.perf_counter()
+    mesh.curvature(CREASE_ANGLE, SMOOTHING)
+    out["precompute_first_s"] = time.perf_counter() - t  # first in this process: includes JIT cache load
+    out["rss_after_precompute_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+    dirs = directions(spec["views"] + 1)
+    cams = [lines3d.Camera.fit(mesh, direction=d, width=WIDTH, height=HEIGHT) for d in dirs]
+
+    def extract(cam, lines=SIX, visibility=True):
+        t = time.perf_counter()
+        d = lines3d.extract(mesh, cam, lines=lines, visibility=visibility)
+        return time.perf_counter() - t, d
+
+    # warm-up: the first extract in the process (numba kernels load/compile, per-mesh caches fill)
+    out["warmup_s"], d = extract(cams[0])
+    out["warmup_drawing"] = repr(d)
+    times = []
+    for cam in cams[1:]:
+        dt, d = extract(cam)
+        times.append(dt)
+    out["view_s"] = times
+    out["view_dirs"] = dirs[1:]
+    out["svg_s"] = None
+    t = time.perf_counter()
+    svg = d.svg()
+    out["svg_s"] = time.perf_counter() - t
+    out["svg_bytes"] = len(svg)
+    out["curvature_computed_during_views"] = Curvature.computed - c0 - 1  # must be 0: views reuse the cache
+
+    if spec.get("breakdown"):
+        reps = spec.get("breakdown_repeats", 3)
+        cam = cams[0]
+        bd = {}
+
+        def rep(key, fn):
+            bd[key] = median([fn() for _ in range(reps)])
+
+        rep("all6_vis", lambda: extract(cam)[0])
+        rep("all6_novis", lambda: extract(cam, visibility=False)[0])
+        for k in SIX:
+            rep(f"{k}_novis", lambda k=k: extract(cam, [k], False)[0])
+            rep(f"{k}_vis", lambda k=k: extract(cam, [k], True)[0])
+        try:
+            from lines3d.fields import ViewFields
+            from lines3d.visibility import DepthBuffer
+
+            def depth():
+                t = time.perf_counter()
+                DepthBuffer.render(cam, mesh.vertices, mesh.faces)
+                return time.perf_counter() - t
+
+            def fields():  # the shared per-view scalars the curvature kinds start from
+                t = time.perf_counter()
+                f = ViewFields(mesh, cam, dict(lines3d.DEFAULTS))
+                f.ndotv, f.kr_sin2  # noqa: B018
+                return time.perf_counter() - t
+
+            rep("depth_buffer", depth)
+            rep("fields_ndotv_kr", fields)
+        except Exception as exc:  # internals moved: the breakdown from extract() alone still stands
+            bd["internals_error"] = f"{type(exc).__name__}: {exc}"
+        out["breakdown"] = bd
+        out["breakdown_dir"] = list(BREAKDOWN_DIRECTION)
+
+        import cProfile
+
+        prof = cProfile.Profile()
+        t = time.perf_counter()
+        prof.enable()
+        lines3d.extract(mesh, cam, lines=SIX, visibility=True)
+        prof.disable()
+        out["profile_total_s"] = time.perf_counter() - t
+        out["profile"] = _profile_rows(prof, spec.get("profile_top", 16))
+
+    if spec.get("igl"):
+        import igl
+        import numpy as np
+
+        S = mesh.smooth_surface(CREASE_ANGLE)
+        V, F = np.ascontiguousarray(S.vertices), np.ascontiguousarray(S.faces)
+        t = time.perf_counter()
+        igl.principal_curvature(V, F, radius=2)
+        out["igl_s"] = time.perf_counter() - t
+    out["peak_rss_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return out
+
+
+def child_precompute(spec):
+    import cProfile
+    import resource
+
+    import igl
+    import numpy as np
+
+    import lines3d
+    from lines3d.mesh import Mesh
+
+    base = lines3d.load(spec["path"])
+    V0, F0 = np.array(base.vertices), np.array(base.faces)
+    out = {"faces": len(F0)}
+
+    def igl_call(mesh):
+        S = mesh.smooth_surface(CREASE_ANGLE)  # cached on mesh; not part of this timing
+        V, F = np.ascontiguousarray(S.vertices), np.ascontiguousarray(S.faces)
+        t = time.perf_counter()
+        igl.principal_curvature(V, F, radius=2)
+        return time.perf_counter() - t
+
+    def full(mesh):
+        t = time.perf_counter()
+        mesh.curvature(CREASE_ANGLE, SMOOTHING)
+        return time.perf_counter() - t
+
+    m = Mesh(V0, F0)
+    out["first_full_s"] = full(m)  # first in process: includes the numba cache load of the curvature kernels
+    out["first_igl_s"] = igl_call(m)
+    fulls, igls, smooth = [], [], []
+    for r in range(spec["repeats"]):
+        m = Mesh(V0, F0)  # fresh: nothing cached
+        if r % 2:  # alternate the order so slow drift does not favour one side
+            igls.append(igl_call(Mesh(V0, F0)))
+            fulls.append(full(m))
+        else:
+            fulls.append(full(m))
+            igls.append(igl_call(m))
+        m2 = Mesh(V0, F0)
+        t = time.perf_counter()
+        m2.smooth_surface(CREASE_ANGLE)
+        smooth.append(time.perf_counter() - t)
+    out.update(full_s=fulls, igl_s=igls, smooth_surface_s=smooth)
+    # where our part goes: one profiled precompute on a fresh mesh
+    m = Mesh(V0, F0)
+    prof = cProfile.Profile()
+    prof.enable()
+    m.curvature(CREASE_ANGLE, SMOOTHING)
+    prof.disable()
+    out["profile"] = _profile_rows(prof, spec.get("profile_top", 14), extra=("principal_curvature",))
+    out["peak_rss_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return out
+
+
+def child_make_4m(spec):
+    import numpy as np
+    import trimesh
+
+    import lines3d
+
+    src = lines3d.load(spec["src"])
+    V, F = trimesh.remesh.subdivide(np.asarray(src.vertices), np.asarray(src.faces))
+    dst = Path(spec["dst"])
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    tmp = dst.with_suffix(".tmp.ply")
+    trimesh.Trimesh(V, F, process=False).export(str(tmp), file_type="ply", encoding="binary")
+    os.replace(tmp, dst)
+    return {"faces": int(len(F)), "vertices": int(len(V))}
+
+
+def child_main(spec):
+    task = spec["task"]
+    fn = {"perview": child_perview, "precompute": child_precompute, "make4m": child_make_4m}[task]
+    res = fn(spec)
+    print("RESULT " + json.dumps(res), flush=True)
+
+
+# =================================================================================== measurements
+class Bench:
+    def __init__(self, args):
+        self.args = args
+        self.q = args.quick
+        self.results = {"perview": {}, "precompute": {}, "cli": {}, "import": {}, "scaling": {}}
+        self.nviews = args.views or (3 if self.q else 7)
+        self.reps = args.repeats or (2 if self.q else 3)
+
+    # ------------------------------------------------------------------ per view (one child per mesh)
+    def perview_child(self, name, breakdown):
+        cache = self.results["perview"]
+        if name in cache and (cache[name] is None or not breakdown or "breakdown" in cache[name]):
+            return cache[name]
+        path = mesh_path(name)
+        if name == "igea_4M" and not self.ensure_4m():
+            cache[name] = None
+            return None
+        if not path.exists():
+            print(f"  [skip {name}: {path} not found]", file=sys.stderr)
+            cache[name] = None
+            return None
+        big = name == "igea_4M"
+        spec = {"task": "perview", "name": name, "path": str(path),
+                "views": min(self.nviews, 3) if big else self.nviews,
+                "breakdown": breakdown, "breakdown_repeats": 1 if self.q else 3, "igl": not big}
+        print(f"  [per-view child: {name}, {spec['views']} views{', breakdown' if breakdown else ''}]",
+              file=sys.stderr, flush=True)
+        cache[name] = run_child(self.args, spec)
+        return cache[name]
+
+    def perview(self):
+        names = ["nefertiti_100k", "igea_268k"] if self.q else ["igea_268k", "igea_1M"]
+        rows, bd_rows = [], []
+        for name in names:
+            r = self.perview_child(name, breakdown=True)
+            if not r:
+                continue
+            v = r["view_s"]
+            tgt = {"igea_268k": TARGETS["perview_268k_ms"], "igea_1M": TARGETS["perview_1M_ms"]}.get(name)
+            rows.append([name, f"{r['faces']:,}", sec(r["load_s"]), sec(r["precompute_first_s"]),
+                         ms(r["warmup_s"]), ms(median(v)), ms(min(v)), len(v),
+                         f"{median(v) * 1e3 / tgt:.1f}x" if tgt else "-",
+                         f"{r['peak_rss_kb'] / 1024:,.0f}", r["curvature_computed_during_views"],
+                         sec(r.get("igl_s"))])
+        table("Per view: all six classes + visibility + chaining, 800x600, curvature cached",
+              ["mesh", "faces", "load s", "precompute s (1st, incl. JIT load)", "warm-up ms (1st extract)",
+               "per view ms (median)", "min ms", "views", "median / target", "peak RSS MB",
+               "curvature recomputed", "libigl principal_curvature s (same process)"], rows,
+              "Fresh process per mesh. Warm-up is the first extract() in the process (numba cache load or "
+              "compile, per-mesh caches); per view is the median of the later views, each from a different "
+              "direction. 'curvature recomputed' must be 0. The libigl call (on the smooth surface, radius 2) is a "
+              "same-process C++ baseline: compare it across runs to tell code changes from machine noise.")
+        for name in names:
+            r = self.results["perview"].get(name)
+            if not r or "breakdown" not in r:
+                continue
+            bd = r["breakdown"]
+            allv = bd["all6_vis"]
+            rows = [["all six, visibility=True", ms(allv), "100%"],
+                     ["all six, visibility=False", ms(bd["all6_novis"]), f"{bd['all6_novis'] / allv:.0%}"]]
+            for k in SIX:
+                rows.append([f"{k} alone, visibility=False / True",
+                             f"{ms(bd[k + '_novis'])} / {ms(bd[k + '_vis'])}",
+                             f"{bd[k + '_novis'] / allv:.0%} / {bd[k + '_vis'] / allv:.0%}"])
+            if "depth_buffer" in bd:
+                rows.append(["DepthBuffer.render alone (800x600)", ms(bd["depth_buffer"]),
+                             f"{bd['depth_buffer'] / allv:.0%}"])
+                rows.append(["ViewFields n.v + kr (shared fields)", ms(bd["fields_ndotv_kr"]),
+                             f"{bd['fields_ndotv_kr'] / allv:.0%}"])
+            table(f"Per-view breakdown, {name} (direction {BREAKDOWN_DIRECTION}, median of "
+                  f"{1 if self.q else 3})", ["what", "ms", "of all six + vis"], rows,
+                  "A kind alone pays the shared per-view fields (n.v, the view vectors in the principal frames) "
+                  "again, so the single-kind rows add up to more than the six together.")
+            prof = r.get("profile", [])
+            if prof:
+                tot = r["profile_total_s"]
+                table(f"Profile of one all-six extract, {name} (cProfile, {ms(tot)} ms under the profiler; "
+                      "inclusive times overlap)", ["lines3d function", "calls", "cum ms", "self ms", "cum %"],
+                      [[p["fn"], p["calls"], ms(p["cum_s"]), ms(p["self_s"]), f"{p['cum_s'] / tot:.0%}"]
+                       for p in prof])
+
+    # --------------------------------------------------------------------------------- precompute
+    def precompute(self):
+        names = ["nefertiti_100k"] if self.q else ["igea_268k", "igea_1M"]
+        rows, prof_tables = [], []
+        for name in names:
+            path = mesh_path(name)
+            if not path.exists():
+                continue
+            print(f"  [precompute child: {name}, {self.reps} repeats]", file=sys.stderr, flush=True)
+            r = run_child(self.args, {"task": "precompute", "name": name, "path": str(path),
+                                      "repeats": self.reps})
+            self.results["precompute"][name] = r
+            if not r:
+                continue
+            full, igl_ = median(r["full_s"]), median(r["igl_s"])
+            over = full - igl_
+            ref = {"igea_268k": REFERENCE["rtsc_pre_268k_ms"], "igea_1M": REFERENCE["rtsc_pre_1M_ms"]}.get(name)
+            r["overhead_frac"] = over / igl_
+            rows.append([name, f"{r['faces']:,}", sec(r["first_full_s"]), sec(full), sec(igl_), sec(over),
+                         sec(median(r["smooth_surface_s"])), f"{over / igl_:.0%}",
+                         f"{(min(r['full_s']) - min(r['igl_s'])) / min(r['igl_s']):.0%}",
+                         "met" if over / igl_ <= TARGETS["precompute_overhead_frac"] else "not met",
+                         f"{full * 1e3 / ref:.0f}x" if ref else "-"])
+            tot = median(r["full_s"])
+            prof_tables.append((name, r["profile"], tot))
+        table("Precompute: mesh.curvature(45, 2.0) on a fresh mesh vs igl.principal_curvature alone",
+              ["mesh", "faces", "first in process s", "ours total s (median)", "libigl call s (median)",
+               "ours on top of libigl s", "of which smooth_surface s", "on top / libigl (target <= 25%)",
+               "same, from the minima",
+               "target", "total / rtsc precompute"], rows,
+              f"Median of {self.reps} pairs in one fresh process, run in alternating order; the first call "
+              "(numba cache load) is reported on its own. The ratio is of the medians; 'from the minima' uses "
+              "each side's fastest run (noise only adds time). 'ours total' includes smooth_surface (normals, "
+              "adjacency, crease split), the libigl call, the derivative tensor, smoothing and feature size.")
+        for name, prof, tot in prof_tables:
+            table(f"Precompute profile, {name} (cProfile, inclusive times overlap)",
+                  ["function", "calls", "cum s", "self s"],
+                  [[p["fn"], p["calls"], sec(p["cum_s"]), sec(p["self_s"])] for p in prof])
+
+    # ---------------------------------------------------------------------------------- CLI, memory
+    def cli_runs(self):
+        if self.results["cli"]:
+            return self.results["cli"]
+        name = "igea_268k" if self.q else "igea_1M"
+        path = mesh_path(name)
+        if not path.exists():
+            return {}
+        out_dir = Path(tempfile.mkdtemp(prefix="lines3d-bench-cli-"))
+        svg = out_dir / "out.svg"
+        cmd = lines3d_command() + ["draw", str(path), "-o", str(svg), "--lines", ",".join(SIX)]
+        env = child_env(self.args)
+        res = {"name": name, "cmd": " ".join(cmd), "runs": []}
+        print(f"  [cli: priming run on {name}]", file=sys.stderr, flush=True)
+        res["priming"] = timed_process(cmd, env)[:3]  # fills numba's on-disk cache if the code changed
+        n = 2 if self.q else self.reps
+        for i in range(n):
+            print(f"  [cli: cold run {i + 1}/{n}]", file=sys.stderr, flush=True)
+            wall, rc, rss, err = timed_process(cmd, env)
+            if rc != 0 or not svg.exists():
+                print(f"  [cli failed: exit {rc}] {err}", file=sys.stderr)
+                continue
+            res["runs"].append({"wall_s": wall, "rss_kb": rss, "svg_bytes": svg.stat().st_size})
+        with tempfile.TemporaryDirectory(prefix="lines3d-bench-numba-") as empty:
+            print("  [cli: run with an empty numba cache (first-ever JIT compile)]", file=sys.stderr, flush=True)
+            wall, rc, rss, err = timed_process(cmd, child_env(self.args, numba_cache_dir=empty))
+            res["empty_cache"] = {"wall_s": wall, "rss_kb": rss, "rc": rc}
+        shutil.rmtree(out_dir, ignore_errors=True)
+        self.results["cli"] = res
+        return res
+
+    def cli(self):
+        res = self.cli_runs()
+        if not res.get("runs"):
+            return
+        walls = [r["wall_s"] for r in res["runs"]]
+        tgt = TARGETS["cli_1M_s"]
+        table(f"CLI: `lines3d draw {res['name']} -o out.svg --lines <six>`, fresh process, wall time",
+              ["mesh", "cold s (median)", "min s", "runs", "with empty numba cache s", "target", "met?"],
+              [[res["name"], sec(median(walls)), sec(min(walls)), len(walls), sec(res["empty_cache"]["wall_s"]),
+                f"<= {tgt} s (1M)" if res["name"] == "igea_1M" else "(1M only)",
+                ("met" if median(walls) <= tgt else "not met") if res["name"] == "igea_1M" else "-"]],
+              "Cold = a new process each run (interpreter start, imports, load, precompute, one view, SVG "
+              "written); the numba on-disk cache is warm (an untimed priming run fills it) and so is the "
+              "OS file cache. The empty-cache run points NUMBA_CACHE_DIR at an empty folder: every kernel "
+              "compiles, as on a user's very first run.")
+
+    def memory(self):
+        res = self.cli_runs()
+        if not res.get("runs"):
+            return
+        rss = [r["rss_kb"] * 1024 / 1e9 for r in res["runs"]]
+        tgt = TARGETS["rss_1M_GB"]
+        rows = [[f"CLI draw, {res['name']}", f"{median(rss):.2f}", f"{max(rss):.2f}",
+                 f"<= {tgt} GB (1M)" if res["name"] == "igea_1M" else "-",
+                 ("met" if max(rss) <= tgt else "not met") if res["name"] == "igea_1M" else "-"]]
+        for name, r in self.results["perview"].items():
+            if r:
+                rows.append([f"per-view child, {name} (load + precompute + {len(r['view_s']) + 1} views)",
+                             f"{r['peak_rss_kb'] * 1024 / 1e9:.2f}", "-", "-", "-"])
+        table("Peak RSS (ru_maxrss of the process, GB = 1e9 bytes)",
+              ["process", "peak RSS GB (median)", "max GB", "target", "met?"], rows,
+              "CLI figures come from os.wait4() on the `lines3d` process itself (its own ru_maxrss).")
+
+    # --------------------------------------------------------------------------------------- scaling
+    def ensure_4m(self):
+        if self.args.no_4m:
+            return False
+        dst = mesh_path("igea_4M")
+        src = mesh_path("igea_1M")
+        if not src.exists():
+            return False
+        if dst.exists() and dst.stat().st_mtime >= src.stat().st_mtime:
+            return True
+        print(f"  [making the 4M mesh: midpoint subdivision of {src.name} -> {dst}]", file=sys.stderr, flush=True)
+        r = run_child(self.args, {"task": "make4m", "src": str(src), "dst": str(dst)})
+        return bool(r) and dst.exists()
+
+    def scaling(self):
+        names = (["spot_6k", "armadillo_86k", "igea_268k"] if self.q
+                 else ["nefertiti_100k", "igea_268k", "igea_1M"] + ([] if self.args.no_4m else ["igea_4M"]))
+        pts, rows = [], []
+        for name in names:
+            r = self.perview_child(name, breakdown=False)
+            if not r:
+                continue
+            t = median(r["view_s"])
+            pts.append((r["faces"], t))
+            rows.append([name, f"{r['faces']:,}", ms(t), ms(min(r["view_s"])), len(r["view_s"]),
+                         ms(r["warmup_s"]), sec(r["precompute_first_s"]), f"{r['peak_rss_kb'] * 1024 / 1e9:.2f}"])
+        slope = local = None
+        if len(pts) >= 2:
+            import numpy as np
+
+            x = np.log([p[0] for p in pts])
+            y = np.log([p[1] for p in pts])
+            slope = float(np.polyfit(x, y, 1)[0])
+            local = [float((y[i + 1] - y[i]) / (x[i + 1] - x[i])) for i in range(len(pts) - 1)]
+        self.results["scaling"] = {"points": pts, "slope": slope, "local": local}
+        note = None
+        if slope is not None:
+            pairs = ", ".join(f"{names[i]}->{names[i + 1]}: {s:.2f}" for i, s in enumerate(local))
+            note = (f"Fitted log-log slope of per-view median vs faces: **{slope:.2f}** (target <= "
+                    f"{TARGETS['slope']}; {'met' if slope <= TARGETS['slope'] else 'not met'}). "
+                    f"Between neighbours: {pairs}.")
+        table("Scaling: per-view median (all six + visibility) vs mesh size",
+              ["mesh", "faces", "per view ms (median)", "min ms", "views", "warm-up ms", "precompute s (1st)",
+               "peak RSS GB"], rows, note)
+
+    # ---------------------------------------------------------------------------------------- import
+    def import_time(self):
+        n = 5 if self.q else 9
+        code = "import time; t = time.perf_counter(); import lines3d; print(time.perf_counter() - t)"
+        inside, wall, base = [], [], []
+        env = child_env(self.args)
+        for _ in range(n):
+            t = time.perf_counter()
+            subprocess.run([sys.executable, "-c", "pass"], check=True, env=env)
+            base.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            p = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True, env=env)
+            wall.append(time.perf_counter() - t)
+            inside.append(float(p.stdout.strip()))
+        # the heaviest imports, from -X importtime (cumulative microseconds of the top-level imports)
+        p = subprocess.run([sys.executable, "-X", "importtime", "-c", "import lines3d"], capture_output=True,
+                           text=True, env=env)
+        heavy = []
+        for line in p.stderr.splitlines():
+            if not line.startswith("import time:") or "cumulative" in line:
+                continue
+            parts = line.split("|")
+            if len(parts) != 3:
+                continue
+            cum_us, name = int(parts[1]), parts[2]
+            level = (len(name) - len(name.lstrip()) - 1) // 2  # 0: lines3d itself, 1: what it imports, ...
+            if 1 <= level <= 2:
+                heavy.append((cum_us, name.strip()))
+        heavy.sort(reverse=True)
+        self.results["import"] = {"inside_s": inside, "wall_s": wall, "python_startup_s": base,
+                                  "heaviest": heavy[:6]}
+        tgt = TARGETS["import_s"]
+        table("`import lines3d` in a fresh interpreter",
+              ["measure", "median s", "min s", "runs", "target", "met?"],
+              [["import lines3d (timed inside the process)", sec(median(inside), 3), sec(min(inside), 3), n,
+                f"< {tgt} s", "met" if median(inside) < tgt else "not met"],
+               ["`python -c 'import lines3d'` wall", sec(median(wall), 3), sec(min(wall), 3), n, "-", "-"],
+               ["`python -c pass` wall (interpreter start)", sec(median(base), 3), sec(min(base), 3), n, "-",
+                "-"]],
+              "Heaviest imports (cumulative, -X importtime, one run): "
+              + ", ".join(f"{nm} {us / 1e3:.0f} ms" for us, nm in heavy[:6]))
+
+    # ----------------------------------------------------------------------------------- calibration
+    def calibration(self):
+        """A fixed single-threaded numpy workload: compare runs on different days/machines with it."""
+        import numpy as np
+
+        rng = np.random.default_rng(0)
+        a = rng.random(4_000_000)
+        ts = []
+        for _ in range(5):
+            t = time.perf_counter()
+            np.sort(a)
+            ts.append(time.perf_counter() - t)
+        self.results["calibration_sort4M_s"] = median(ts)
+        return median(ts)
+
+    # --------------------------------------------------------------------------------------- summary
+    def summary(self):
+        R, rows = self.results, []
+
+        def mark(ok):
+            return "n/a" if ok is None else ("**met**" if ok else "not met")
+
+        for name, key, ref in (("igea_1M", "perview_1M_ms", "rtsc 213 ms"),
+                               ("igea_268k", "perview_268k_ms", "rtsc 59 ms")):
+            r = R["perview"].get(name)
+            t = median(r["view_s"]) * 1e3 if r else None
+            rows.append([f"per view, {name.split('_')[1]} faces, six classes + vis (median)", ref,
+                         f"<= {TARGETS[key]:.0f} ms", f"{t:,.0f} ms" if t else "n/a",
+                         f"{t / TARGETS[key]:.1f}x" if t else "-", mark(t <= TARGETS[key] if t else None)])
+            if r:
+                rows.append([f"warm-up (1st extract in a process), {name.split('_')[1]}", "-", "reported apart",
+                             f"{r['warmup_s'] * 1e3:,.0f} ms", "-", "-"])
+        for name, ref in (("igea_268k", "rtsc 150 ms"), ("igea_1M", "rtsc 638 ms")):
+            r = R["precompute"].get(name)
+            if r:
+                full, igl_ = median(r["full_s"]), median(r["igl_s"])
+                f = (full - igl_) / igl_
+                rows.append([f"precompute, {name.split('_')[1]}: ours on top of libigl / libigl", ref + " (total)",
+                             "<= 25%", f"{f:.0%} ({full - igl_:.2f} s on {igl_:.2f} s; total {full:.2f} s)",
+                             f"{f / 0.25:.1f}x", mark(f <= 0.25)])
+        c = R["cli"]
+        if c.get("runs"):
+            w = median([x["wall_s"] for x in c["runs"]])
+            rss = max(x["rss_kb"] for x in c["runs"]) * 1024 / 1e9
+            big = c["name"] == "igea_1M"
+            rows.append([f"CLI draw, {c['name'].split('_')[1]}, cold", "Freestyle 11.8 s", "<= 8 s (1M)",
+                         f"{w:.1f} s (empty JIT cache {c['empty_cache']['wall_s']:.1f} s)",
+                         f"{w / 8:.1f}x" if big else "-", mark(w <= 8) if big else "n/a"])
+            rows.append([f"peak RSS, CLI draw, {c['name'].split('_')[1]}", "Freestyle 2.3 GB", "<= 1.5 GB (1M)",
+                         f"{rss:.2f} GB", f"{rss / 1.5:.1f}x" if big else "-", mark(rss <= 1.5) if big else "n/a"])
+        s = R["scaling"]
+        if s.get("slope") is not None:
+            span = f"{s['points'][0][0] / 1e3:,.0f}k-{s['points'][-1][0] / 1e6:.1f}M"
+            rows.append([f"per-view log-log slope, {span} faces", "-", "<= 1.1", f"{s['slope']:.2f}", "-",
+                         mark(s["slope"] <= 1.1)])
+        i = R["import"]
+        if i:
+            t = median(i["inside_s"])
+            rows.append(["import lines3d, fresh process (median)", "-", "< 0.5 s", f"{t:.2f} s", "-", mark(t < 0.5)])
+        table("Summary against the targets", ["figure", "reference", "target", "ours (today)", "ours / target",
+                                               "target met?"], rows,
+              f"Machine calibration (same run): np.sort of 4M float64 = {R.get('calibration_sort4M_s', 0) * 1e3:.0f} "
+              f"ms (median of 5). numba threads: {self.args.threads or 'default'}; "
+              f"{'QUICK (smoke) run: smaller meshes, not the targets' if self.q else 'full run'}.")
+
+
+def machine_info(args):
+    import numpy
+
+    info = {"date": time.strftime("%Y-%m-%d %H:%M %Z"), "nproc": os.cpu_count(), "python": platform.python_version(),
+            "numpy": numpy.__version__}
+    try:
+        with open("/proc/cpuinfo") as fh:
+            info["cpu"] = next(l.split(":", 1)[1].strip() for l in fh if l.startswith("model name"))
+        with open("/proc/meminfo") as fh:
+            info["ram_GB"] = round(int(next(l.split()[1] for l in fh if l.startswith("MemTotal"))) / 1024 ** 2, 1)
+    except (OSError, StopIteration):
+        pass
+    from importlib.metadata import PackageNotFoundError, version
+
+    for pkg in ("numba", "libigl", "scipy", "trimesh", "lines3d"):
+        try:
+            info[pkg] = version(pkg)
+        except PackageNotFoundError:
+            info[pkg] = "absent"
+    try:
+        info["git"] = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty"],
+                                     capture_output=True, text=True).stdout.strip()
+    except OSError:
+        pass
+    info["numba_threads"] = args.threads or os.environ.get("NUMBA_NUM_THREADS", "default (= nproc)")
+    return info
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["_child"]:
+        child_main(json.loads(argv[1]))
+        return 0
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    p.add_argument("what", nargs="?", default="all",
+                   choices=["all", "perview", "precompute", "cli", "memory", "scaling", "import"])
+    p.add_argument("--quick", action="store_true", help="smoke run: smaller meshes, fewer repeats")
+    p.add_argument("--no-4m", action="store_true", help="skip the 4M-face subdivided mesh in the scaling run")
+    p.add_argument("--views", type=int, help="timed views per mesh (default 7, quick 3; the 4M mesh uses <= 3)")
+    p.add_argument("--repeats", type=int, help="repeats of precompute pairs and CLI runs (default 3, quick 2)")
+    p.add_argument("--threads", type=int, help="NUMBA_NUM_THREADS for the children (default: numba's, = nproc)")
+    p.add_argument("--timeout", type=float, default=3600, help="seconds per child process")
+    p.add_argument("--json", help="also write the raw results to this file")
+    args = p.parse_args(argv)
+
+    if not MESHES.is_dir():
+        print(f"lines3d benchmarks: mesh folder {MESHES} not found (set LINES3D_MESHES); skipping.")
+        return 0
+    b = Bench(args)
+    info = machine_info(args)
+    print(f"## lines3d benchmark: {args.what}{' (quick)' if args.quick else ''}\n")
+    print(", ".join(f"{k}: {v}" for k, v in info.items()))
+    b.calibration()
+    t0 = time.perf_counter()
+    steps = {"perview": [b.perview], "precompute": [b.precompute], "cli": [b.cli], "memory": [b.memory],
+             "scaling": [b.scaling], "import": [b.import_time],
+             "all": [b.import_time, b.perview, b.precompute, b.cli, b.memory, b.scaling]}[args.what]
+    for step in steps:
+        step()
+    b.summary()
+    print(f"\n(benchmark wall time {time.perf_counter() - t0:,.0f} s)")
+    if args.json:
+        b.results["machine"] = info
+        Path(args.json).write_text(json.dumps(b.results, indent=1, default=str))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
