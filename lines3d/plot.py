@@ -1,0 +1,1189 @@
+"""Plotter-ready strokes: 2-D polylines in pixels, de-duplicated, merged, simplified and ordered.
+
+Everything here works on :class:`Strokes`, ragged 2-D polylines in image pixels with per-point
+attributes, and knows nothing of meshes or cameras (except :meth:`Strokes.from_drawing`, which projects
+a :class:`~lines3d.drawing.Drawing`). Lengths and tolerances are in image pixels.
+
+Interface
+---------
+``Strokes.from_drawing(drawing, kinds=None, hidden=False) -> Strokes``
+    The visible (or hidden) lines of a drawing, projected to pixels, one stroke per polyline.
+``process(strokes, **options) -> (Strokes, report)``
+    The whole pipeline, in this order (each step is also a function taking and returning Strokes):
+
+    1. :func:`dedupe` (``dedupe_tolerance=1.0`` px, ``priority=PRIORITY``): a line drawn by two kinds
+       is kept once, by the kind first in ``priority``.
+    2. :func:`merge` (``merge_tolerance=0.5`` px, ``merge_kinds=False``): strokes of one kind whose ends
+       are that close are joined (reversed as needed); a stroke whose two ends meet becomes a loop.
+    3. :func:`drop_short` (``min_length=3.0`` px, as :func:`lines3d.extract`).
+    4. :func:`simplify` (``simplify_tolerance=0.1`` px, Douglas-Peucker; points flagged ``keep`` stay).
+    5. :func:`order` (``order_strokes=True``, ``origin=(0, 0)``): layer by layer, greedy nearest neighbour
+       with stroke reversal and the best start point of loops, then 2-opt, to cut pen-up travel.
+
+``stats(strokes)``, ``pen_up_travel(strokes)``, ``drawn_length(strokes)``
+    Plotting statistics (count, mean points per stroke, fraction shorter than 2 px, travel ratio).
+
+Example
+-------
+>>> import lines3d
+>>> from lines3d.plot import Strokes, process
+>>> mesh = lines3d.examples.mesh("vase")
+>>> drawing = lines3d.extract(mesh, lines3d.Camera.fit(mesh, direction=(0.3, 0.5, 1)))
+>>> strokes, report = process(Strokes.from_drawing(drawing))
+>>> report["after"]["travel_ratio"] < report["before"]["travel_ratio"]
+True
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import OptionError
+
+#: Which kind keeps a line that several kinds draw: earlier in this tuple wins. Kinds not listed
+#: come after, in the order they appear.
+PRIORITY = ("contours", "boundaries", "creases", "suggestive_contours", "ridges", "valleys", "apparent_ridges")
+#: Label of every stroke when kinds are merged into one layer (``merge_kinds=True``).
+MERGED_KIND = "lines"
+#: Strokes shorter than this (px) count as "short" in :func:`stats`.
+SHORT = 2.0
+
+
+# --- the container -------------------------------------------------------------------------------------
+
+
+@dataclass
+class Strokes:
+    """Ragged 2-D strokes in image pixels.
+
+    points : (N, 2) float        all points, stroke after stroke (x right, y down, px)
+    offsets : (P + 1,) int       stroke i is points[offsets[i]:offsets[i + 1]]
+    attrs : dict of (N,) float   per-point attributes, e.g. ``strength`` in [0, 1] and view ``depth``
+    closed : (P,) bool           loops repeat their first point at the end
+    kind : (P,) str              line kind of each stroke (its layer)
+    hidden : (P,) bool           hidden-line strokes
+    keep : (N,) bool             points :func:`simplify` never removes (stroke ends, visibility splits)
+    size : (width, height) or None, the image size in px when known (the default page)
+    """
+
+    points: np.ndarray
+    offsets: np.ndarray
+    attrs: dict = field(default_factory=dict)
+    closed: np.ndarray = None
+    kind: np.ndarray = None
+    hidden: np.ndarray = None
+    keep: np.ndarray = None
+    size: tuple = None
+
+    def __post_init__(self):
+        self.points = np.asarray(self.points, float).reshape(-1, 2)
+        self.offsets = np.asarray(self.offsets, np.int64).reshape(-1)
+        n, p = len(self.points), len(self.offsets) - 1
+        if p < 0 or self.offsets[0] != 0 or self.offsets[-1] != n or np.any(np.diff(self.offsets) < 0):
+            raise OptionError(f"offsets must rise from 0 to the {n} points, got {self.offsets[:8]!r}...")
+        self.attrs = {str(k): np.asarray(v, float).reshape(-1) for k, v in self.attrs.items()}
+        for k, v in self.attrs.items():
+            if len(v) != n:
+                raise OptionError(f"attribute {k!r} must have one value per point ({n}), got {len(v)}")
+        self.closed = np.zeros(p, bool) if self.closed is None else np.asarray(self.closed, bool).reshape(-1)
+        if self.kind is None:
+            self.kind = np.full(p, MERGED_KIND, object)
+        elif isinstance(self.kind, str):
+            self.kind = np.full(p, self.kind, object)
+        else:
+            self.kind = np.asarray(self.kind, object).reshape(-1)
+        if self.hidden is None or np.ndim(self.hidden) == 0:
+            self.hidden = np.full(p, bool(self.hidden), bool)
+        else:
+            self.hidden = np.asarray(self.hidden, bool).reshape(-1)
+        if self.keep is None:
+            self.keep = np.zeros(n, bool)
+        else:
+            self.keep = np.asarray(self.keep, bool).reshape(-1).copy()
+        if len(self.keep) != n:
+            raise OptionError(f"keep must have one flag per point ({n}), got {len(self.keep)}")
+        for name in ("closed", "kind", "hidden"):
+            if len(getattr(self, name)) != p:
+                raise OptionError(f"{name} must have one value per stroke ({p}), got {len(getattr(self, name))}")
+        counts = np.diff(self.offsets)
+        nonempty = counts > 0
+        self.keep[self.offsets[:-1][nonempty]] = True  # stroke ends are always kept
+        self.keep[self.offsets[1:][nonempty] - 1] = True
+
+    def __len__(self):
+        return len(self.offsets) - 1
+
+    def __repr__(self):
+        return f"Strokes({len(self)} strokes, {len(self.points)} points, kinds={self.kinds})"
+
+    @property
+    def counts(self):
+        """(P,) number of points of each stroke."""
+        return np.diff(self.offsets)
+
+    @property
+    def kinds(self):
+        """Kinds in order of first appearance."""
+        return list(dict.fromkeys(self.kind.tolist()))
+
+    @property
+    def starts(self):
+        """(P, 2) first point of each stroke."""
+        return self.points[self.offsets[:-1]]
+
+    @property
+    def ends(self):
+        """(P, 2) last point of each stroke."""
+        return self.points[self.offsets[1:] - 1]
+
+    # constructors ---------------------------------------------------------------------------------
+
+    @classmethod
+    def empty(cls, names=(), size=None):
+        return cls(np.zeros((0, 2)), np.zeros(1, np.int64), {n: np.zeros(0) for n in names}, size=size)
+
+    @classmethod
+    def from_list(cls, strokes, kind=MERGED_KIND, closed=False, hidden=False, attrs=None, size=None):
+        """Strokes from a list of (k, 2) arrays.
+
+        kind, closed, hidden : one value for all or one per stroke. A closed stroke whose last
+        point differs from its first gets its first point appended. attrs : dict name -> list of (k,)
+        arrays matching ``strokes``.
+        """
+        arrays = [np.asarray(s, float).reshape(-1, 2) for s in strokes]
+        p = len(arrays)
+        closed = np.broadcast_to(np.asarray(closed, bool), (p,))
+        attrs = {k: [np.asarray(a, float).reshape(-1) for a in v] for k, v in (attrs or {}).items()}
+        for k, v in attrs.items():
+            if len(v) != p or any(len(a) != len(s) for a, s in zip(v, arrays)):
+                raise OptionError(f"attribute {k!r} must be a list of one (k,) array per stroke")
+        for i in range(p):
+            if closed[i] and len(arrays[i]) and not np.array_equal(arrays[i][0], arrays[i][-1]):
+                arrays[i] = np.vstack([arrays[i], arrays[i][:1]])
+                for k in attrs:
+                    attrs[k][i] = np.append(attrs[k][i], attrs[k][i][:1])
+        offsets = np.concatenate([[0], np.cumsum([len(a) for a in arrays])]).astype(np.int64)
+        pts = np.concatenate(arrays) if p else np.zeros((0, 2))
+        cat = {k: (np.concatenate(v) if p else np.zeros(0)) for k, v in attrs.items()}
+        kinds = np.array([kind] * p if isinstance(kind, str) else list(kind), object)
+        return cls(pts, offsets, cat, closed.copy(), kinds, np.broadcast_to(np.asarray(hidden, bool), (p,)).copy(),
+                   size=size)
+
+    @classmethod
+    def from_polylines(cls, polylines, pixels, kind, hidden=False, size=None):
+        """Strokes of one kind from :class:`~lines3d.chain.Polylines` and their (N, 2) pixel positions.
+
+        Strokes are cut where a projection is not finite (points behind a perspective camera).
+        """
+        pixels = np.asarray(pixels, float).reshape(-1, 2)
+        S = cls(pixels, polylines.offsets, dict(polylines.attrs), polylines.closed, kind, hidden, size=size)
+        finite = np.all(np.isfinite(pixels), axis=1)
+        return S if finite.all() else _runs(S, finite)
+
+    @classmethod
+    def from_drawing(cls, drawing, kinds=None, hidden=False):
+        """The lines of a Drawing as strokes in its image pixels.
+
+        kinds : sequence or comma-separated str, optional
+            Kinds to take (default: all of the drawing's, in its order).
+        hidden : bool or "both"
+            Take the visible pieces (False), the hidden ones (True) or both (hidden strokes first).
+
+        Every stroke end, in particular every visibility split point, is flagged ``keep``.
+        """
+        if kinds is None:
+            kinds = drawing.kinds
+        elif isinstance(kinds, str):
+            kinds = [s for s in kinds.replace(" ", "").split(",") if s]
+        if hidden not in (True, False, "both"):
+            raise OptionError(f"hidden must be True, False or 'both', got {hidden!r}")
+        cam = drawing.camera
+        size = (cam.width, cam.height)
+        flags = (True, False) if hidden == "both" else (bool(hidden),)
+        parts = []
+        for flag in flags:
+            for kind in kinds:
+                P = drawing.lines(kind, hidden=flag)
+                parts.append(cls.from_polylines(P, cam.project(P.points) if len(P.points) else
+                                                np.zeros((0, 2)), kind, flag, size))
+        return cls.concatenate(parts, size=size)
+
+    # slicing ----------------------------------------------------------------------------------------
+
+    def stroke_ids(self):
+        """(N,) index of the stroke of each point."""
+        return np.repeat(np.arange(len(self)), self.counts)
+
+    def split(self, values=None):
+        """List of per-stroke slices of a per-point array (default: the points)."""
+        values = self.points if values is None else values
+        return np.split(values, self.offsets[1:-1]) if len(self) else []
+
+    def to_list(self):
+        """List of (k, 2) arrays, one per stroke."""
+        return self.split(self.points)
+
+    def lengths(self):
+        """(P,) drawn length of each stroke, px."""
+        return _lengths(self.points, self.offsets)
+
+    def bbox(self):
+        """(xmin, ymin, xmax, ymax) of all points, or None when there are none."""
+        if not len(self.points):
+            return None
+        lo, hi = self.points.min(0), self.points.max(0)
+        return (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
+
+    def select(self, mask):
+        """The strokes where ``mask`` (P,) is True (or the strokes indexed by an int array)."""
+        idx = np.asarray(mask)
+        idx = np.flatnonzero(idx) if idx.dtype == bool else idx.astype(np.int64).reshape(-1)
+        counts = self.counts[idx]
+        take = np.repeat(self.offsets[idx] - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts) + \
+            np.arange(int(counts.sum()))
+        return Strokes(self.points[take], np.concatenate([[0], np.cumsum(counts)]), {k: v[take] for k, v in
+                       self.attrs.items()}, self.closed[idx], self.kind[idx], self.hidden[idx], self.keep[take],
+                       self.size)
+
+    def transformed(self, scale, translate):
+        """A copy with every point mapped to ``scale * p + translate``."""
+        S = self.select(np.arange(len(self)))
+        S.points = S.points * float(scale) + np.asarray(translate, float).reshape(1, 2)
+        return S
+
+    @staticmethod
+    def concatenate(parts, size=None):
+        parts = list(parts)
+        if size is None:
+            size = next((p.size for p in parts if p.size is not None), None)
+        if not parts:
+            return Strokes.empty(size=size)
+        names = sorted(set.intersection(*(set(p.attrs) for p in parts)))
+        shift = np.cumsum([0] + [len(p.points) for p in parts[:-1]])
+        offsets = np.concatenate([[0]] + [p.offsets[1:] + s for p, s in zip(parts, shift)])
+        return Strokes(np.concatenate([p.points for p in parts]), offsets,
+                       {n: np.concatenate([p.attrs[n] for p in parts]) for n in names},
+                       np.concatenate([p.closed for p in parts]), np.concatenate([p.kind for p in parts]),
+                       np.concatenate([p.hidden for p in parts]), np.concatenate([p.keep for p in parts]), size)
+
+
+# --- helpers ---------------------------------------------------------------------------------------------
+
+
+def _lengths(points, offsets):
+    p = len(offsets) - 1
+    if len(points) < 2:
+        return np.zeros(p)
+    d = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    d[offsets[1:-1][(offsets[1:-1] > 0) & (offsets[1:-1] < len(points))] - 1] = 0.0  # across strokes
+    sid = np.repeat(np.arange(p), np.diff(offsets))[:-1]
+    return np.bincount(sid, d, minlength=p)
+
+
+def _gather(S: Strokes, pieces, closed, kind, hidden) -> Strokes:
+    """New Strokes from a list of index arrays into ``S``'s points (piece ends become ``keep``)."""
+    pieces = [np.asarray(i, np.int64) for i in pieces]
+    take = np.concatenate(pieces) if pieces else np.zeros(0, np.int64)
+    offsets = np.concatenate([[0], np.cumsum([len(i) for i in pieces])]).astype(np.int64)
+    return Strokes(S.points[take], offsets, {k: v[take] for k, v in S.attrs.items()}, np.asarray(closed, bool),
+                   np.asarray(list(kind), object), np.asarray(hidden, bool), S.keep[take], S.size)
+
+
+def _runs(S: Strokes, mask, extend=False, min_points=2) -> Strokes:
+    """The pieces of ``S`` made of the maximal runs of True in the per-point ``mask``.
+
+    A loop with a False point is opened there first, so a run may cross its seam. With ``extend`` each
+    run also takes the neighbouring False point at either side (pieces then reach the cut exactly).
+    """
+    mask = np.asarray(mask, bool)
+    pieces, closed, kind, hidden = [], [], [], []
+    for i in range(len(S)):
+        a, b = int(S.offsets[i]), int(S.offsets[i + 1])
+        m = mask[a:b]
+        if m.all():
+            pieces.append(np.arange(a, b)), closed.append(S.closed[i]), kind.append(S.kind[i])
+            hidden.append(S.hidden[i])
+            continue
+        if not m.any():
+            continue
+        idx = np.arange(a, b)
+        if S.closed[i] and b - a > 2:
+            k = b - a - 1
+            f = int(np.flatnonzero(~m[:k])[0]) if (~m[:k]).any() else 0
+            loc = (f + np.arange(k + 1)) % k
+            idx, m = a + loc, m[loc]
+        start = np.flatnonzero(m & ~np.r_[False, m[:-1]])
+        stop = np.flatnonzero(m & ~np.r_[m[1:], False])  # inclusive
+        if extend:
+            start, stop = np.maximum(start - 1, 0), np.minimum(stop + 1, len(m) - 1)
+        for s, e in zip(start, stop):
+            if e - s + 1 >= min_points:
+                pieces.append(idx[s:e + 1]), closed.append(False), kind.append(S.kind[i])
+                hidden.append(S.hidden[i])
+    return _gather(S, pieces, closed, kind, hidden)
+
+
+def _densify(S: Strokes, step) -> Strokes:
+    """Insert points so consecutive points are at most ``step`` px apart (attributes interpolated)."""
+    n = len(S.points)
+    if n < 2:
+        return S
+    same = np.ones(n - 1, bool)
+    inner = S.offsets[1:-1]
+    same[inner[(inner > 0) & (inner < n)] - 1] = False
+    seg = np.linalg.norm(np.diff(S.points, axis=0), axis=1)
+    pieces = np.where(same, np.maximum(np.ceil(seg / step), 1), 0).astype(np.int64)
+    count = np.append(np.maximum(pieces, 1), 1)
+    src = np.repeat(np.arange(n), count)
+    first = np.repeat(np.cumsum(count) - count, count)
+    j = np.arange(len(src)) - first
+    div = np.append(pieces, 0)[src]
+    t = np.where(div > 0, j / np.maximum(div, 1), 0.0)
+    nxt = np.minimum(src + 1, n - 1)
+
+    def lerp(a):
+        return a[src] + (t if a.ndim == 1 else t[:, None]) * (a[nxt] - a[src])
+
+    offsets = np.append(np.cumsum(count) - count, len(src))[S.offsets]
+    offsets[-1] = len(src)
+    keep = S.keep[src] & (j == 0)
+    return Strokes(lerp(S.points), offsets, {k: lerp(v) for k, v in S.attrs.items()}, S.closed, S.kind,
+                   S.hidden, keep, S.size)
+
+
+def arc_length(S: Strokes):
+    """(N,) distance of each point from the start of its stroke, along the stroke (px)."""
+    if len(S.points) == 0:
+        return np.zeros(0)
+    seg = np.r_[0.0, np.linalg.norm(np.diff(S.points, axis=0), axis=1)]
+    starts = S.offsets[:-1][S.counts > 0]
+    seg[starts] = 0.0
+    arc = np.cumsum(seg)
+    return arc - np.repeat(arc[starts], S.counts[S.counts > 0])
+
+
+def _tangents(S: Strokes):
+    """(N, 2) unit tangent at each point (central differences, one-sided at stroke ends; 0 if undefined)."""
+    n = len(S.points)
+    if n == 0:
+        return np.zeros((0, 2))
+    sid = S.stroke_ids()
+    i = np.arange(n)
+    nxt = np.minimum(i + 1, n - 1)
+    nxt = np.where(sid[nxt] == sid, nxt, i)
+    prv = np.maximum(i - 1, 0)
+    prv = np.where(sid[prv] == sid, prv, i)
+    t = S.points[nxt] - S.points[prv]
+    norm = np.linalg.norm(t, axis=1, keepdims=True)
+    return np.where(norm > 0, t / np.where(norm > 0, norm, 1), 0.0)
+
+
+def _tolerance(value, name, allow_none=True):
+    if value is None and allow_none:
+        return None
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise OptionError(f"{name} must be a number of pixels, got {value!r}") from None
+    if not math.isfinite(v) or v < 0:
+        raise OptionError(f"{name} must be finite and >= 0 px, got {value!r}")
+    return v
+
+
+def _ranked_kinds(kinds, priority):
+    if isinstance(priority, str):
+        priority = [s for s in priority.replace(" ", "").split(",") if s]
+    priority = list(priority)
+    if not all(isinstance(k, str) for k in priority):
+        raise OptionError(f"priority must be a sequence of kind names, got {priority!r}")
+    rank = {k: i for i, k in enumerate(priority)}
+    return sorted(kinds, key=lambda k: (rank.get(k, len(rank)), kinds.index(k)))
+
+
+def layer_keys(S: Strokes):
+    """Layers of ``S`` in drawing order: (hidden, kind) pairs, hidden layers first (they lie below),
+    kinds in order of first appearance."""
+    keys = list(dict.fromkeys(zip(S.hidden.tolist(), S.kind.tolist())))
+    return sorted(keys, key=lambda k: (not k[0], keys.index(k)))
+
+
+# --- 1. dedupe -------------------------------------------------------------------------------------------
+
+
+def dedupe(S: Strokes, tolerance=1.0, priority=PRIORITY, max_angle=30.0):
+    """Keep each line once where several kinds draw it.
+
+    A point of a stroke is *coincident* with a stroke of a kind earlier in ``priority`` when it lies
+    within ``tolerance`` px of it, runs within ``max_angle`` degrees of parallel to it, and is not past
+    one of its open ends. The coincident parts of the lower-priority strokes are removed; the rest is cut
+    exactly at the limits of coincidence (to the sample spacing ``tolerance / 4``). Coincident runs
+    shorter than ``tolerance`` are ignored, and so are pieces shorter than ``tolerance`` left by a cut.
+    Hidden and visible strokes are treated separately.
+
+    Returns ``(strokes, removed)``: the new Strokes and ``removed[lower][higher]``, the length (px) of
+    kind ``lower`` dropped because kind ``higher`` draws it.
+    """
+    tol = _tolerance(tolerance, "dedupe_tolerance", allow_none=False)
+    cos_max = math.cos(math.radians(float(max_angle)))
+    removed: dict = {}
+    if tol == 0 or len(S) == 0:
+        return S, removed
+    ranked = _ranked_kinds(S.kinds, priority)
+    out = {}
+    for flag in (False, True):
+        higher = None
+        for kind in ranked:
+            sel = (S.kind == kind) & (S.hidden == flag)
+            if not sel.any():
+                continue
+            low = S.select(sel)
+            if higher is not None and len(higher):
+                low, gone = _remove_coincident(low, higher, tol, cos_max)
+                for k, v in gone.items():
+                    removed.setdefault(kind, {})
+                    removed[kind][k] = removed[kind].get(k, 0.0) + v
+            out[(flag, kind)] = low
+            higher = low if higher is None else Strokes.concatenate([higher, low])
+    parts = [out[k] for k in dict.fromkeys(zip(S.hidden.tolist(), S.kind.tolist())) if k in out]
+    return Strokes.concatenate(parts, size=S.size), removed
+
+
+def _remove_coincident(low: Strokes, high: Strokes, tol, cos_max):
+    from scipy.spatial import cKDTree
+
+    h = tol / 4
+    H = _densify(high, h)
+    TH = _tangents(H)
+    # arc length of each higher sample along its stroke, and its stroke's length (open strokes only)
+    hid = H.stroke_ids()
+    arc = arc_length(H)
+    total = H.lengths()[hid]
+    is_open = ~H.closed[hid]
+    hkind = H.kind[hid]
+
+    L = _densify(low, h)
+    X, TX = L.points, _tangents(L)
+    k = min(4, len(H.points))
+    d, j = cKDTree(H.points).query(X, k=k, distance_upper_bound=tol * (1 + 1e-9))
+    d, j = d.reshape(len(X), k), j.reshape(len(X), k)
+    valid = j < len(H.points)
+    jj = np.where(valid, j, 0)
+    parallel = np.abs(np.einsum("nj,nkj->nk", TX, TH[jj])) >= cos_max
+    # where the point projects along the higher stroke: past an open end is not alongside it
+    along = arc[jj] + np.einsum("nkj,nkj->nk", X[:, None, :] - H.points[jj], TH[jj])
+    eps = 1e-9 * (1 + tol)
+    beyond = is_open[jj] & ((along < -eps) | (along > total[jj] + eps))
+    hit = valid & parallel & ~beyond
+    coin = hit.any(1)
+    # ignore coincident runs shorter than tol (a shallow crossing, a touch)
+    sid = L.stroke_ids()
+    n = len(X)
+    if coin.any():
+        seg = np.r_[0.0, np.linalg.norm(np.diff(X, axis=0), axis=1)]
+        arc = np.cumsum(seg)
+        same_prev = np.r_[False, sid[1:] == sid[:-1]]
+        same_next = np.r_[sid[1:] == sid[:-1], False]
+        rs = np.flatnonzero(coin & ~(np.r_[False, coin[:-1]] & same_prev))
+        re_ = np.flatnonzero(coin & ~(np.r_[coin[1:], False] & same_next))
+        short = arc[re_] - arc[rs] < tol
+        mark = np.zeros(n + 1, np.int64)
+        np.add.at(mark, rs[short], 1)
+        np.add.at(mark, re_[short] + 1, -1)
+        coin &= np.cumsum(mark[:-1]) == 0
+    gone = {}
+    if coin.any():
+        both = coin[:-1] & coin[1:] & (sid[1:] == sid[:-1])
+        seg = np.linalg.norm(np.diff(X, axis=0), axis=1)
+        first_hit = np.argmax(hit, axis=1)
+        who = hkind[jj[np.arange(n), first_hit]]
+        for kk in np.unique(who[:-1][both]):
+            gone[str(kk)] = float(seg[both & (who[:-1] == kk)].sum())
+    touched = np.bincount(sid[coin], minlength=len(low)) > 0 if coin.any() else np.zeros(len(low), bool)
+    if not touched.any():
+        return low, gone
+    cut = _runs(L.select(touched), ~coin[np.repeat(touched, L.counts)], extend=True)
+    cut = cut.select(cut.lengths() >= tol)  # slivers left at the ends of a coincidence
+    return Strokes.concatenate([low.select(~touched), cut], size=low.size), gone
+
+
+# --- 2. merge --------------------------------------------------------------------------------------------
+
+
+def merge(S: Strokes, tolerance=0.5, merge_kinds=False) -> Strokes:
+    """Join strokes whose ends lie within ``tolerance`` px, reversing them as needed.
+
+    Only strokes of the same kind (and visibility) are joined, unless ``merge_kinds`` is True (or a
+    label), which relabels every stroke ``MERGED_KIND`` (or that label) first: one layer. Ends are
+    paired greedily, nearest first (a KD-tree finds the candidate pairs); a chain whose last end meets
+    its first becomes a loop (a single stroke whose ends meet too, if it is longer than ``2 tolerance``).
+    Joined ends that coincide exactly are written once; otherwise both are kept.
+    """
+    tol = _tolerance(tolerance, "merge_tolerance", allow_none=False)
+    if merge_kinds:
+        label = merge_kinds if isinstance(merge_kinds, str) else MERGED_KIND
+        S = Strokes(S.points, S.offsets, S.attrs, S.closed, label, S.hidden, S.keep, S.size)
+    P = len(S)
+    if P == 0:
+        return S
+    from scipy.spatial import cKDTree
+
+    counts = S.counts
+    is_open = ~S.closed & (counts > 0)
+    ends = np.stack([S.offsets[:-1], S.offsets[1:] - 1], 1)  # point index of each end: 2 s, 2 s + 1
+    eid = np.flatnonzero(np.repeat(is_open, 2))
+    E = S.points[ends.reshape(-1)[eid]]
+    pairs = cKDTree(E).query_pairs(tol, output_type="ndarray") if len(E) > 1 else np.zeros((0, 2), int)
+    partner = np.full(2 * P, -1, np.int64)
+    if len(pairs):
+        a, b = eid[pairs[:, 0]], eid[pairs[:, 1]]
+        _, group = np.unique(np.char.add(np.where(S.hidden, "h:", "v:").astype(str), S.kind.astype(str)),
+                             return_inverse=True)
+        ok = group[a // 2] == group[b // 2]
+        lengths = S.lengths()
+        self_pair = a // 2 == b // 2
+        ok &= ~self_pair | ((counts[a // 2] >= 3) & (lengths[a // 2] > 2 * tol))
+        a, b = a[ok], b[ok]
+        dist = np.linalg.norm(S.points[ends.reshape(-1)[a]] - S.points[ends.reshape(-1)[b]], axis=1)
+        for i in np.lexsort((b, a, dist)):
+            if partner[a[i]] < 0 and partner[b[i]] < 0:
+                partner[a[i]], partner[b[i]] = b[i], a[i]
+    if not (partner >= 0).any():
+        return S
+    visited = np.zeros(P, bool)
+    chains = []
+    for loops in (False, True):
+        for s in range(P):
+            if visited[s]:
+                continue
+            if S.closed[s] or counts[s] == 0:
+                visited[s] = True
+                chains.append(([(s, False)], bool(S.closed[s])))
+                continue
+            if not loops:
+                if partner[2 * s] < 0:
+                    entry = 2 * s
+                elif partner[2 * s + 1] < 0:
+                    entry = 2 * s + 1
+                else:
+                    continue  # on a loop: second pass
+            else:
+                entry = 2 * s
+            seq, closed = [], False
+            while True:
+                t = entry // 2
+                seq.append((t, bool(entry & 1)))
+                visited[t] = True
+                nxt = partner[entry ^ 1]
+                if nxt < 0:
+                    break
+                if visited[nxt // 2]:
+                    closed = True
+                    break
+                entry = nxt
+            chains.append((seq, closed))
+    chains.sort(key=lambda c: min(t for t, _ in c[0]))
+    pieces, closed, kind, hidden = [], [], [], []
+    P0 = S.points
+    for seq, is_closed in chains:
+        idx = []
+        for t, rev in seq:
+            r = np.arange(S.offsets[t], S.offsets[t + 1])
+            r = r[::-1] if rev else r
+            if idx and np.array_equal(P0[idx[-1][-1]], P0[r[0]]):
+                r = r[1:]
+            idx.append(r)
+        idx = np.concatenate(idx)
+        if is_closed and len(seq) and not S.closed[seq[0][0]] and not np.array_equal(P0[idx[-1]], P0[idx[0]]):
+            idx = np.append(idx, idx[0])
+        pieces.append(idx), closed.append(is_closed), kind.append(S.kind[seq[0][0]])
+        hidden.append(S.hidden[seq[0][0]])
+    return _gather(S, pieces, closed, kind, hidden)
+
+
+# --- 3. drop short ---------------------------------------------------------------------------------------
+
+
+def drop_short(S: Strokes, min_length=3.0) -> Strokes:
+    """The strokes at least ``min_length`` px long."""
+    m = _tolerance(min_length, "min_length", allow_none=False)
+    return S.select(S.lengths() >= m) if m > 0 and len(S) else S
+
+
+def drop_weak(S: Strokes, min_strength) -> Strokes:
+    """The strokes whose peak ``strength`` reaches ``min_strength`` (all of them without that attribute)."""
+    m = float(min_strength)
+    if m <= 0 or "strength" not in S.attrs or len(S) == 0:
+        return S
+    s = S.attrs["strength"]
+    nonempty = S.counts > 0
+    peak = np.full(len(S), -np.inf)
+    peak[nonempty] = np.maximum.reduceat(s, S.offsets[:-1][nonempty]) if len(s) else []
+    return S.select(peak >= m)
+
+
+# --- 4. simplify ---------------------------------------------------------------------------------------
+
+
+def _segment_distance(p, a, b):
+    """Distance of points p (n, 2) to segments a-b (n, 2)."""
+    ab = b - a
+    L2 = np.einsum("ij,ij->i", ab, ab)
+    t = np.einsum("ij,ij->i", p - a, ab) / np.where(L2 > 0, L2, 1.0)
+    t = np.clip(np.where(L2 > 0, t, 0.0), 0.0, 1.0)
+    return np.linalg.norm(p - (a + t[:, None] * ab), axis=1)
+
+
+def simplify(S: Strokes, tolerance=0.1, keep=None) -> Strokes:
+    """Douglas-Peucker simplification of every stroke to ``tolerance`` px.
+
+    Every original point ends within ``tolerance`` of the simplified polyline (distance to segments).
+    Points flagged in ``S.keep`` or in ``keep`` (N,) bool are always kept; so are stroke ends. The
+    recursion runs for all strokes at once: each round splits every open interval at its farthest
+    point, so the cost is O(N) numpy work per level of the recursion.
+    """
+    tol = _tolerance(tolerance, "simplify_tolerance", allow_none=False)
+    n = len(S.points)
+    if n == 0:
+        return S
+    kept = S.keep.copy()
+    if keep is not None:
+        keep = np.asarray(keep, bool).reshape(-1)
+        if len(keep) != n:
+            raise OptionError(f"keep must have one flag per point ({n}), got {len(keep)}")
+        kept |= keep
+    k = np.flatnonzero(kept)
+    sid = S.stroke_ids()
+    same = sid[k[1:]] == sid[k[:-1]]
+    a, b = k[:-1][same], k[1:][same]
+    m = b - a > 1
+    a, b = a[m], b[m]
+    X = S.points
+    while len(a):
+        cnt = b - a - 1
+        first = np.cumsum(cnt) - cnt
+        owner = np.repeat(np.arange(len(a)), cnt)
+        idx = np.arange(int(cnt.sum())) - first[owner] + a[owner] + 1
+        d = _segment_distance(X[idx], X[a[owner]], X[b[owner]])
+        dmax = np.maximum.reduceat(d, first)
+        pos = np.where(d >= dmax[owner], np.arange(len(d)), len(d))
+        far = idx[np.minimum.reduceat(pos, first)]
+        split = dmax > tol
+        kept[far[split]] = True
+        a, f, b = a[split], far[split], b[split]
+        a, b = np.concatenate([a, f]), np.concatenate([f, b])
+        m = b - a > 1
+        a, b = a[m], b[m]
+    counts = np.bincount(sid[kept], minlength=len(S))
+    return Strokes(X[kept], np.concatenate([[0], np.cumsum(counts)]), {k_: v[kept] for k_, v in S.attrs.items()},
+                   S.closed, S.kind, S.hidden, S.keep[kept], S.size)
+
+
+# --- 5. order --------------------------------------------------------------------------------------------
+
+
+def pen_up_travel(S: Strokes, origin=None) -> float:
+    """Total pen-up move, px, drawing the strokes in their order (from ``origin`` if given)."""
+    if len(S) == 0:
+        return 0.0
+    st, en = S.starts, S.ends
+    travel = float(np.linalg.norm(st[1:] - en[:-1], axis=1).sum())
+    if origin is not None:
+        travel += float(np.linalg.norm(st[0] - np.asarray(origin, float)))
+    return travel
+
+
+def drawn_length(S: Strokes) -> float:
+    """Total pen-down length, px."""
+    return float(S.lengths().sum())
+
+
+def stats(S: Strokes, origin=None) -> dict:
+    """Plotting statistics: strokes, points, mean_points (per stroke), closed, drawn_length (px),
+    pen_up_travel (px, from ``origin`` if given), travel_ratio (travel / drawn) and short_fraction
+    (of strokes shorter than ``SHORT`` = 2 px)."""
+    P = len(S)
+    L = S.lengths()
+    drawn = float(L.sum())
+    travel = pen_up_travel(S, origin)
+    return {"strokes": P, "points": int(len(S.points)), "mean_points": float(len(S.points) / P) if P else 0.0,
+            "closed": int(S.closed.sum()), "drawn_length": drawn, "pen_up_travel": travel,
+            "travel_ratio": travel / drawn if drawn > 0 else 0.0,
+            "short_fraction": float(np.mean(L < SHORT)) if P else 0.0}
+
+
+def order(S: Strokes, origin=(0.0, 0.0), improve=True, kicks=None, neighbours=16) -> Strokes:
+    """Order (and orient) the strokes to cut pen-up travel, layer by layer (see :func:`layer_keys`).
+
+    Within a layer: greedy nearest neighbour from the pen (``origin`` for the first layer, then the end
+    of the previous layer; None: start anywhere), entering each open stroke at its nearer end (so
+    reversing it) and each loop at its vertex nearest the pen (a KD-tree of the entry points). Then,
+    with ``improve``, a compiled local search: 2-opt (reverse a run of strokes) and or-opt (move a run
+    of 1-3 strokes, either way round) over each stroke's ``neighbours`` nearest strokes, iterated
+    ``kicks`` times from random segment swaps (default: 5e4 / strokes, within 50..500; fixed seed, so
+    the result is deterministic), and a last choice of each loop's start between its neighbours. A
+    layer whose result travels further than its input order keeps the (improved) input order, so
+    ordering never increases the travel.
+    """
+    if origin is not None:
+        try:
+            origin = np.asarray(origin, float).reshape(2)
+        except (TypeError, ValueError):
+            raise OptionError(f"origin must be an (x, y) pair of px or None, got {origin!r}") from None
+    if len(S) == 0:
+        return S
+    pen = origin
+    pieces, closed, kind, hidden = [], [], [], []
+    for key in layer_keys(S):
+        sel = np.flatnonzero((S.hidden == key[0]) & (S.kind == key[1]))
+        for s, rev, rot in _order_layer(S, sel, pen, improve, kicks, neighbours):
+            a, b = int(S.offsets[s]), int(S.offsets[s + 1])
+            idx = a + (rot + np.arange(b - a)) % (b - a - 1) if rot else np.arange(a, b)
+            pieces.append(idx[::-1] if rev else idx), closed.append(S.closed[s]), kind.append(S.kind[s])
+            hidden.append(S.hidden[s])
+        pen = S.points[pieces[-1][-1]]
+    return _gather(S, pieces, closed, kind, hidden)
+
+
+def _order_layer(S, sel, pen, improve, kicks, neighbours):
+    """[(stroke, reversed, loop start vertex)] in drawing order for the strokes ``sel`` of one layer."""
+    from scipy.spatial import cKDTree
+
+    n = len(sel)
+    X = S.points
+    a_idx, b_idx = S.offsets[sel], S.offsets[sel + 1]
+    loop = S.closed[sel] & (b_idx - a_idx > 2)
+    # entry points: both ends of open strokes, every vertex of loops
+    op, li = np.flatnonzero(~loop), np.flatnonzero(loop)
+    cnt = b_idx[li] - a_idx[li] - 1
+    ring = np.repeat(a_idx[li], cnt) + np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    items = np.concatenate([op, op, np.repeat(li, cnt)])
+    pts = np.concatenate([a_idx[op], b_idx[op] - 1, ring])
+    revs = np.concatenate([np.zeros(len(op), bool), np.ones(len(op), bool), np.zeros(len(ring), bool)])
+    # greedy nearest neighbour
+    alive = np.ones(n, bool)
+    tree = cKDTree(X[pts])
+    p = X[a_idx[0]] if pen is None else pen
+    perm, flip, entry = np.empty(n, np.int64), np.zeros(n, bool), a_idx.copy()
+    for step in range(n):
+        k = min(8, len(pts))
+        while True:
+            _, j = tree.query(p, k=k)
+            j = np.atleast_1d(j)
+            ok = alive[items[j]]
+            if ok.any() or k == len(pts):
+                break
+            k = min(4 * k, len(pts))
+        c = j[np.argmax(ok)]
+        it = items[c]
+        alive[it] = False
+        perm[step] = it
+        if loop[it]:
+            entry[it] = pts[c]
+            p = X[pts[c]]
+        else:
+            flip[step] = revs[c]
+            p = X[a_idx[it]] if revs[c] else X[b_idx[it] - 1]
+        left = alive[items]
+        if step + 1 < n and left.sum() < len(items) // 2:
+            items, pts, revs = items[left], pts[left], revs[left]
+            tree = cKDTree(X[pts])
+    A, B = X[a_idx].copy(), X[b_idx - 1].copy()
+    A[loop] = B[loop] = X[entry[loop]]
+    if improve and n > 1:
+        kicks = int(np.clip(50_000 // n, 50, 500)) if kicks is None else int(kicks)
+        for rnd in range(3):  # loops may start elsewhere once their neighbours are known: search again
+            perm, flip = _improve(A, B, perm, flip, pen, _neighbours(A, B, neighbours), kicks >> rnd, seed=rnd)
+            if not _rotate_loops(X, A, B, perm, flip, loop, entry, a_idx, b_idx, pen):
+                break
+    travel = _cost_py(A, B, perm, flip, pen)
+    # the input order (loops from their first vertex), as a bound
+    A_in, B_in = X[a_idx], X[b_idx - 1]
+    perm_in, flip_in = np.arange(n), np.zeros(n, bool)
+    if travel > _cost_py(A_in, B_in, perm_in, flip_in, pen) + 1e-9:
+        A, B, entry = A_in.copy(), B_in.copy(), a_idx.copy()
+        perm, flip = perm_in, flip_in
+        if improve and n > 1:
+            perm, flip = _improve(A, B, perm, flip, pen, _neighbours(A, B, neighbours), 0)
+            _rotate_loops(X, A, B, perm, flip, loop, entry, a_idx, b_idx, pen)
+    return [(int(sel[it]), bool(f), int(entry[it] - a_idx[it])) for it, f in zip(perm, flip)]
+
+
+def _rotate_loops(X, A, B, perm, flip, loop, entry, a_idx, b_idx, pen):
+    """Start each loop at its vertex nearest its neighbours in the order (never worse); True if any moved."""
+    n = len(perm)
+    st = np.where(flip[:, None], B[perm], A[perm])
+    en = np.where(flip[:, None], A[perm], B[perm])
+    moved = False
+    for q in np.flatnonzero(loop[perm]):
+        it = perm[q]
+        v = np.arange(a_idx[it], b_idx[it] - 1)
+        cost = np.zeros(len(v))
+        prev = en[q - 1] if q > 0 else pen
+        if prev is not None:
+            cost += np.linalg.norm(X[v] - prev, axis=1)
+        if q + 1 < n:
+            cost += np.linalg.norm(X[v] - st[q + 1], axis=1)
+        best = int(v[np.argmin(cost)])
+        if cost.min() < cost[entry[it] - a_idx[it]] - 1e-9:
+            entry[it] = best
+            A[it] = B[it] = st[q] = en[q] = X[best]
+            moved = True
+    return moved
+
+
+def _cost_py(A, B, perm, flip, pen):
+    st = np.where(flip[:, None], B[perm], A[perm])
+    en = np.where(flip[:, None], A[perm], B[perm])
+    t = float(np.linalg.norm(st[1:] - en[:-1], axis=1).sum())
+    return t + (float(np.linalg.norm(st[0] - pen)) if pen is not None and len(st) else 0.0)
+
+
+def _neighbours(A, B, k):
+    """(n, k) for each item the k other items nearest to either of its ends (-1 pads), nearest first."""
+    from scipy.spatial import cKDTree
+
+    n = len(A)
+    k = max(1, min(int(k), n - 1))
+    P = np.concatenate([A, B])
+    dist, idx = cKDTree(P).query(P, k=min(k + 2, 2 * n))
+    dist, idx = dist.reshape(2 * n, -1), idx.reshape(2 * n, -1) % n
+    cand = np.concatenate([idx[:n], idx[n:]], axis=1)
+    d = np.concatenate([dist[:n], dist[n:]], axis=1)
+    d = np.where(cand == np.arange(n)[:, None], np.inf, d)
+    o = np.argsort(d, axis=1, kind="stable")
+    cand, d = np.take_along_axis(cand, o, 1), np.take_along_axis(d, o, 1)
+    o2 = np.argsort(cand, axis=1, kind="stable")
+    cs = np.take_along_axis(cand, o2, 1)
+    dup = np.zeros(cand.shape, bool)
+    np.put_along_axis(dup, o2, np.c_[np.zeros((n, 1), bool), cs[:, 1:] == cs[:, :-1]], 1)
+    bad = dup | ~np.isfinite(d)
+    o3 = np.argsort(bad, axis=1, kind="stable")[:, :k]
+    out = np.take_along_axis(cand, o3, 1)
+    out[np.take_along_axis(bad, o3, 1)] = -1
+    return out.astype(np.int64)
+
+
+def _improve(A, B, perm, flip, pen, nbr, kicks, seed=0):
+    """Local search (2-opt, or-opt) and ``kicks`` rounds of iterated local search; compiled."""
+    perm, flip = perm.astype(np.int64).copy(), flip.astype(np.bool_).copy()
+    has_pen = pen is not None
+    pen_xy = np.zeros(2) if pen is None else np.asarray(pen, float)
+    _ils(np.ascontiguousarray(A, float), np.ascontiguousarray(B, float), perm, flip, pen_xy, has_pen, nbr,
+         int(kicks), int(seed))
+    return perm, flip
+
+
+# The ordering kernels: plain Python until _compiled() replaces each by its numba compilation
+# (cached on disk), so importing this module does not import numba.
+_KERNELS = ("_sxy", "_exy", "_d", "_cost", "_reverse", "_relocate", "_touch", "_try_item", "_local_search")
+_IS_COMPILED = False
+
+
+def _compiled():
+    global _IS_COMPILED
+    if not _IS_COMPILED:
+        from numba import njit
+
+        g = globals()
+        for name in _KERNELS:
+            g[name] = njit(cache=True)(g[name])
+        _IS_COMPILED = True
+    return globals()
+
+
+def _sxy(A, B, perm, flip, i):
+    it = perm[i]
+    if flip[i]:
+        return B[it, 0], B[it, 1]
+    return A[it, 0], A[it, 1]
+
+
+def _exy(A, B, perm, flip, i):
+    it = perm[i]
+    if flip[i]:
+        return A[it, 0], A[it, 1]
+    return B[it, 0], B[it, 1]
+
+
+def _d(ax, ay, bx, by):
+    return math.sqrt((ax - bx) ** 2 + (ay - by) ** 2)
+
+
+def _cost(A, B, perm, flip, pen, has_pen):
+    n = len(perm)
+    c = 0.0
+    if n and has_pen:
+        sx, sy = _sxy(A, B, perm, flip, 0)
+        c += _d(pen[0], pen[1], sx, sy)
+    for i in range(1, n):
+        ex, ey = _exy(A, B, perm, flip, i - 1)
+        sx, sy = _sxy(A, B, perm, flip, i)
+        c += _d(ex, ey, sx, sy)
+    return c
+
+
+def _reverse(perm, flip, pos, i, j):
+    """Reverse positions i..j, flipping each stroke."""
+    lo, hi = i, j
+    while lo < hi:
+        perm[lo], perm[hi] = perm[hi], perm[lo]
+        f = flip[lo]
+        flip[lo] = not flip[hi]
+        flip[hi] = not f
+        lo += 1
+        hi -= 1
+    if lo == hi:
+        flip[lo] = not flip[lo]
+    for t in range(i, j + 1):
+        pos[perm[t]] = t
+
+
+def _relocate(perm, flip, pos, i, j, u, rev, tmp_p, tmp_f):
+    """Move positions i..j to just after position u (u = -1: to the front), reversed if ``rev``."""
+    n = len(perm)
+    m = 0
+    if u == -1:
+        for t in range(j - i + 1):
+            s = j - t if rev else i + t
+            tmp_p[m], tmp_f[m] = perm[s], flip[s] != rev
+            m += 1
+    for t in range(n):
+        if i <= t <= j:
+            continue
+        tmp_p[m], tmp_f[m] = perm[t], flip[t]
+        m += 1
+        if t == u:
+            for r in range(j - i + 1):
+                s = j - r if rev else i + r
+                tmp_p[m], tmp_f[m] = perm[s], flip[s] != rev
+                m += 1
+    for t in range(n):
+        perm[t], flip[t] = tmp_p[t], tmp_f[t]
+        pos[perm[t]] = t
+
+
+def _touch(perm, touched, m, t):
+    """Record the item at position t (if there is one) in touched[m]; return the new count."""
+    if 0 <= t < len(perm):
+        touched[m] = perm[t]
+        return m + 1
+    return m
+
+
+def _try_item(A, B, perm, flip, pos, pen, has_pen, nbr, a, touched, tmp_p, tmp_f):
+    """Apply the first improving 2-opt or or-opt move around item ``a``; return how many items it
+    wrote to ``touched`` (the ends of the changed links), 0 when no move improves."""
+    n = len(perm)
+    eps = 1e-9
+    p = pos[a]
+    for kk in range(nbr.shape[1]):
+        c = nbr[a, kk]
+        if c < 0:
+            break
+        q = pos[c]
+        lo, hi = min(p, q), max(p, q)
+        for form in range(2):
+            i, j = (lo + 1, hi) if form == 0 else (lo, hi - 1)
+            if i > j:
+                continue
+            sx, sy = _sxy(A, B, perm, flip, i)
+            ex, ey = _exy(A, B, perm, flip, j)
+            delta = 0.0
+            if i > 0 or has_pen:
+                if i > 0:
+                    lx, ly = _exy(A, B, perm, flip, i - 1)
+                else:
+                    lx, ly = pen[0], pen[1]
+                delta += _d(lx, ly, ex, ey) - _d(lx, ly, sx, sy)
+            if j + 1 < n:
+                rx, ry = _sxy(A, B, perm, flip, j + 1)
+                delta += _d(sx, sy, rx, ry) - _d(ex, ey, rx, ry)
+            if delta < -eps:
+                m = _touch(perm, touched, 0, i - 1)
+                m = _touch(perm, touched, m, i)
+                m = _touch(perm, touched, m, j)
+                m = _touch(perm, touched, m, j + 1)
+                _reverse(perm, flip, pos, i, j)
+                return m
+    for L in range(1, 4):
+        for side in range(2):
+            if L == 1 and side == 1:
+                continue
+            i, j = (p, p + L - 1) if side == 0 else (p - L + 1, p)
+            if i < 0 or j >= n or L >= n:
+                continue
+            sx, sy = _sxy(A, B, perm, flip, i)
+            ex, ey = _exy(A, B, perm, flip, j)
+            has_l = i > 0 or has_pen
+            if i > 0:
+                lx, ly = _exy(A, B, perm, flip, i - 1)
+            else:
+                lx, ly = pen[0], pen[1]
+            has_r = j + 1 < n
+            rx, ry = (0.0, 0.0)
+            if has_r:
+                rx, ry = _sxy(A, B, perm, flip, j + 1)
+            gain = 0.0
+            if has_l:
+                gain += _d(lx, ly, sx, sy)
+            if has_r:
+                gain += _d(ex, ey, rx, ry)
+            if has_l and has_r:
+                gain -= _d(lx, ly, rx, ry)
+            if gain <= eps:
+                continue
+            for end in range(2):
+                e_it = perm[i] if end == 0 else perm[j]
+                for kk in range(nbr.shape[1]):
+                    c = nbr[e_it, kk]
+                    if c < 0:
+                        break
+                    q = pos[c]
+                    if i <= q <= j:
+                        continue
+                    for u in range(q - 1, q + 1):
+                        if u < -1 or i - 1 <= u <= j:
+                            continue
+                        v = u + 1
+                        hl = u >= 0 or has_pen
+                        if u >= 0:
+                            ax, ay = _exy(A, B, perm, flip, u)
+                        else:
+                            ax, ay = pen[0], pen[1]
+                        hr = v < n
+                        bx, by = (0.0, 0.0)
+                        if hr:
+                            bx, by = _sxy(A, B, perm, flip, v)
+                        base = _d(ax, ay, bx, by) if hl and hr else 0.0
+                        for rev in range(2):
+                            if rev == 0:
+                                ins = (_d(ax, ay, sx, sy) if hl else 0.0) + (_d(ex, ey, bx, by) if hr else 0.0)
+                            else:
+                                ins = (_d(ax, ay, ex, ey) if hl else 0.0) + (_d(sx, sy, bx, by) if hr else 0.0)
+                            if ins - base - gain < -eps:
+                                m = _touch(perm, touched, 0, i - 1)
+                                m = _touch(perm, touched, m, i)
+                                m = _touch(perm, touched, m, j)
+                                m = _touch(perm, touched, m, j + 1)
+                                m = _touch(perm, touched, m, u)
+                                m = _touch(perm, touched, m, v)
+                                _relocate(perm, flip, pos, i, j, u, rev == 1, tmp_p, tmp_f)
+                                return m
+    return 0
+
+
+def _local_search(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touched, tmp_p, tmp_f):
+    n = len(perm)
+    sp = 0
+    for a in range(n):
+        if active[a]:
+            stack[sp] = a
+            sp += 1
+    while sp > 0:
+        sp -= 1
+        a = stack[sp]
+        active[a] = False
+        m = _try_item(A, B, perm, flip, pos, pen, has_pen, nbr, a, touched, tmp_p, tmp_f)
+        if m > 0:
+            for t in range(m):
+                b = touched[t]
+                if not active[b]:
+                    active[b] = True
+                    stack[sp] = b
+                    sp += 1
+            if not active[a]:
+                active[a] = True
+                stack[sp] = a
+                sp += 1
+
+
+def _ils(A, B, perm, flip, pen, has_pen, nbr, kicks, seed):
+    """Local search, then ``kicks`` segment swaps each followed by local search, keeping improvements.
+
+    The driver is Python (a kick costs O(n) numpy); the local search is compiled.
+    """
+    k = _compiled()
+    n = len(perm)
+    pos = np.empty(n, np.int64)
+    pos[perm] = np.arange(n)
+    active = np.ones(n, np.bool_)
+    work = (np.empty(n, np.int64), np.empty(8, np.int64), np.empty(n, np.int64), np.empty(n, np.bool_))
+    search = k["_local_search"]
+    search(A, B, perm, flip, pos, pen, has_pen, nbr, active, *work)
+    if n < 8 or kicks <= 0:
+        return
+    cost = k["_cost"]
+    best = cost(A, B, perm, flip, pen, has_pen)
+    bperm, bflip = perm.copy(), flip.copy()
+    rng = np.random.default_rng(seed)
+    span = min(50, n // 3)
+    for _ in range(kicks):
+        p1 = 1 + int(rng.integers(n - 3))
+        p2 = min(p1 + 1 + int(rng.integers(span)), n - 1)
+        p3 = min(p2 + 1 + int(rng.integers(span)), n)
+        perm[p1:p3] = np.concatenate([bperm[p2:p3], bperm[p1:p2]])
+        flip[p1:p3] = np.concatenate([bflip[p2:p3], bflip[p1:p2]])
+        pos[perm[p1:p3]] = np.arange(p1, p3)
+        for t in (p1 - 1, p1, p1 + p3 - p2 - 1, p1 + p3 - p2, p3 - 1, p3):
+            if 0 <= t < n:
+                active[perm[t]] = True
+        search(A, B, perm, flip, pos, pen, has_pen, nbr, active, *work)
+        c = cost(A, B, perm, flip, pen, has_pen)
+        if c < best - 1e-9:
+            best = c
+            bperm[:], bflip[:] = perm, flip
+        else:
+            perm[:], flip[:] = bperm, bflip
+            pos[perm] = np.arange(n)
+
+
+# --- the pipeline -------------------------------------------------------------------------------------
+
+
+def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolerance=0.5, merge_kinds=False,
+            min_length=3.0, simplify_tolerance=0.1, order_strokes=True, origin=(0.0, 0.0)):
+    """Plotter-ready strokes: dedupe -> merge -> drop_short -> simplify -> order.
+
+    Parameters (px unless said)
+    ---------------------------
+    dedupe_tolerance : float or None (None: skip), see :func:`dedupe`
+    priority : sequence of kind names, see :data:`PRIORITY`
+    merge_tolerance : float or None, see :func:`merge`
+    merge_kinds : bool or str, one layer for all kinds
+    min_length : float or None
+    simplify_tolerance : float or None
+    order_strokes : bool, run :func:`order` (from ``origin``, the pen's home; None: anywhere)
+
+    Returns
+    -------
+    (Strokes, report) : report has ``before`` and ``after`` (:func:`stats`), ``dedupe``
+    (``removed[lower][higher]`` px) and ``seconds`` per step.
+    """
+    if not isinstance(S, Strokes):
+        raise OptionError(f"process() needs Strokes (see Strokes.from_drawing), got {type(S).__name__}")
+    opts = {n: _tolerance(v, n) for n, v in (("dedupe_tolerance", dedupe_tolerance),
+                                             ("merge_tolerance", merge_tolerance), ("min_length", min_length),
+                                             ("simplify_tolerance", simplify_tolerance))}
+    report = {"before": stats(S), "dedupe": {}, "seconds": {}}
+
+    def timed(name, fn, *args):
+        t = time.perf_counter()
+        out = fn(*args)
+        report["seconds"][name] = time.perf_counter() - t
+        return out
+
+    if opts["dedupe_tolerance"]:
+        S, report["dedupe"] = timed("dedupe", dedupe, S, opts["dedupe_tolerance"], priority)
+    if opts["merge_tolerance"] is not None or merge_kinds:
+        S = timed("merge", merge, S, opts["merge_tolerance"] or 0.0, merge_kinds)
+    if opts["min_length"]:
+        S = timed("drop_short", drop_short, S, opts["min_length"])
+    if opts["simplify_tolerance"] is not None:
+        S = timed("simplify", simplify, S, opts["simplify_tolerance"])
+    if order_strokes:
+        S = timed("order", order, S, origin)
+    report["after"] = stats(S)
+    return S, report
