@@ -6,6 +6,10 @@ import numpy as np
 from .chain import Polylines
 
 
+#: at most this many visibility samples on one segment (segments near the eye plane are huge in px)
+MAX_SEGMENT_SAMPLES = 4096
+
+
 def _pair_mask(P: Polylines):
     """(N - 1,) True where points i and i+1 belong to the same polyline."""
     n = len(P.points)
@@ -26,7 +30,8 @@ def densify(P: Polylines, pixels, step):
         return P
     same = _pair_mask(P)
     seg_px = np.linalg.norm(np.diff(pixels, axis=0), axis=1)
-    seg_px = np.where(np.isfinite(seg_px), seg_px, 0.0)
+    # a segment reaching the eye plane projects to (nearly) infinite length: cap its samples
+    seg_px = np.minimum(np.where(np.isfinite(seg_px), seg_px, 0.0), MAX_SEGMENT_SAMPLES * step)
     pieces = np.where(same, np.maximum(np.ceil(seg_px / step), 1), 0).astype(np.int64)
     count = np.append(np.maximum(pieces, 1), 1)  # points emitted for each input point
     src = np.repeat(np.arange(n), count)

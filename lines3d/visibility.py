@@ -63,7 +63,8 @@ def _kernels():
             g = globals()
             for name in _KERNEL_NAMES:
                 opts = {"inline": "always"} if name in _INLINE else {}
-                g[name] = njit(cache=True, **opts)(g[name])
+                # numpy's error model: x / 0 gives inf (checked with isfinite), not ZeroDivisionError
+                g[name] = njit(cache=True, error_model="numpy", **opts)(g[name])
             _COMPILED = True
     return _rasterize, _visible
 

@@ -23,8 +23,9 @@ def suggestive_contours(fields):
     num, den = fields.sc_test
     fs2 = c.feature_size ** 2
     test = num - den * fields.options["sc_threshold"] / fs2
-    fade = num / np.maximum(num + den * 0.03 / fs2, 1e-300)
-    strength = np.clip(np.where(num > 0, fade, 0.0), 0.0, 1.0)
+    total = num + den * 0.03 / fs2
+    fade = np.divide(num, total, out=np.zeros_like(num), where=(num > 0) & (total > 0))
+    strength = np.clip(fade, 0.0, 1.0)
     seg = zero_crossings(s.vertices, s.faces, s.face_edges, fields.kr_sin2, g=test,
                          attrs={"strength": strength, "ndotv": fields.ndotv}, face_mask=_front_faces(fields))
     return clip_by_test(seg, "ndotv")  # front-facing parts only
@@ -35,7 +36,7 @@ def _ridges(fields, sign):
     threshold = fields.options["ridge_threshold"] / c.feature_size
     k = sign * c.k1
     ok = candidate_faces(s.faces, k, k - threshold, all_positive=True)
-    strength = np.clip((k - threshold) / np.maximum(k, 1e-300), 0.0, 1.0)
+    strength = np.clip(np.divide(k - threshold, k, out=np.zeros_like(k), where=k > threshold), 0.0, 1.0)
     return extrema_crossings(s.vertices, s.faces, s.face_edges, sign * c.C[:, 0], c.e1, g=k - threshold,
                              attrs={"strength": strength}, face_mask=ok)
 
@@ -62,6 +63,6 @@ def apparent_ridges(fields):
     dq1 = np.einsum("ij,ij->i", fields.vertex_gradient(q1), t1) * stretch
     threshold = fields.options["ar_threshold"] / c.feature_size ** 2
     q2 = q1 * q1
-    strength = np.clip((q2 - threshold) / np.maximum(q2, 1e-300), 0.0, 1.0)
+    strength = np.clip(np.divide(q2 - threshold, q2, out=np.zeros_like(q2), where=q2 > threshold), 0.0, 1.0)
     return extrema_crossings(s.vertices, s.faces, s.face_edges, dq1, t1, g=q2 - threshold,
                              attrs={"strength": strength})
