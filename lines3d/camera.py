@@ -23,14 +23,36 @@ def _vec3(value, name):
     return a
 
 
+#: Largest image (width x height pixels) a camera may have: the depth buffer of visibility
+#: holds two float64 arrays of this size (2 GiB here), so a larger request is refused up front.
+MAX_PIXELS = 2 ** 27
+
+
 def _positive_int(value, name):
     try:
-        ok = float(value) == int(value)
+        ok = not isinstance(value, (bool, np.bool_)) and float(value) == int(value)
     except (TypeError, ValueError, OverflowError):
         ok = False
     if not ok or int(value) <= 0:
         raise CameraError(f"{name} must be a positive integer, got {value!r}")
     return int(value)
+
+
+def _fov(value):
+    try:
+        fov = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise CameraError(f"fov must be a number of degrees, got {value!r}") from None
+    if not 0.0 < fov < 180.0:
+        raise CameraError(f"fov must be in (0, 180) degrees, got {value!r}")
+    return fov
+
+
+def _image_size(width, height):
+    w, h = _positive_int(width, "width"), _positive_int(height, "height")
+    if w * h > MAX_PIXELS:
+        raise CameraError(f"image size {w}x{h} is too large: at most {MAX_PIXELS} pixels (e.g. 11585x11585)")
+    return w, h
 
 
 class Camera:
@@ -63,8 +85,7 @@ class Camera:
         if projection not in PROJECTIONS:
             raise CameraError(f"projection must be one of {PROJECTIONS}, got {projection!r}")
         self.projection = projection
-        self.width = _positive_int(width, "width")
-        self.height = _positive_int(height, "height")
+        self.width, self.height = _image_size(width, height)
         forward = self.target - self.eye
         dist = np.linalg.norm(forward)
         scale = max(np.abs(self.eye).max(), np.abs(self.target).max(), 1e-300)
@@ -79,13 +100,7 @@ class Camera:
         self.forward, self.right, self.up = forward, right, np.cross(right, forward)
         self.distance = float(dist)
         if projection == "perspective":
-            try:
-                fov = float(fov)
-            except (TypeError, ValueError):
-                raise CameraError(f"fov must be a number of degrees, got {fov!r}") from None
-            if not 0.0 < fov < 180.0:
-                raise CameraError(f"fov must be in (0, 180) degrees, got {fov!r}")
-            self.fov = fov
+            self.fov = fov = _fov(fov)
             self.focal = 0.5 * self.height / np.tan(np.radians(fov) / 2)  # pixels
             self.view_height = None
         else:
@@ -117,14 +132,15 @@ class Camera:
         return (p - self.eye) @ self.rotation.T
 
     def view_to_pixels(self, view):
-        """View coordinates (n, 3) -> pixel coordinates (n, 2)."""
-        if self.perspective:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                s = self.focal / view[:, 2]
-        else:
-            s = self.focal
-        x = 0.5 * self.width + s * view[:, 0]
-        y = 0.5 * self.height - s * view[:, 1]
+        """View coordinates (n, 3) -> pixel coordinates (n, 2).
+
+        Perspective: points in the eye plane (depth 0) give non-finite pixels, without a
+        warning; points behind the eye (depth < 0) project mirrored, as the formula does.
+        """
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            s = self.focal / view[:, 2] if self.perspective else self.focal
+            x = 0.5 * self.width + s * view[:, 0]
+            y = 0.5 * self.height - s * view[:, 1]
         return np.stack([x, y], axis=-1)
 
     def project(self, points):
@@ -154,6 +170,14 @@ class Camera:
         """
         from .mesh import as_mesh
 
+        if projection not in PROJECTIONS:
+            raise CameraError(f"projection must be one of {PROJECTIONS}, got {projection!r}")
+        try:
+            margin = float(margin)
+        except (TypeError, ValueError):
+            margin = float("nan")
+        if not 0.0 <= margin < 0.5:
+            raise CameraError(f"margin must be a fraction of the image in [0, 0.5), got {margin!r}")
         mesh = as_mesh(mesh)
         d = _vec3(direction, "direction")
         if not np.linalg.norm(d) > 0:
@@ -168,15 +192,14 @@ class Camera:
         radius = float(np.linalg.norm(V - center, axis=1).max())
         if radius == 0:
             radius = max(float(np.abs(center).max()) * 1e-6, 1e-12)
-        w, h = _positive_int(width, "width"), _positive_int(height, "height")
+        w, h = _image_size(width, height)
         fill = 1.0 - 2.0 * margin
         if projection == "orthographic":
             view_height = 2.0 * radius / fill * max(1.0, h / w)
             return cls(center + 4.0 * radius * d, center, up, width=w, height=h, projection=projection,
                        view_height=view_height)
-        if not 0.0 < float(fov) < 180.0:
-            raise CameraError(f"fov must be in (0, 180) degrees, got {fov!r}")
-        half_v = np.radians(float(fov)) / 2
+        fov = _fov(fov)
+        half_v = np.radians(fov) / 2
         half = min(half_v, np.arctan(np.tan(half_v) * w / h))
         dist = radius / np.sin(np.arctan(np.tan(half) * fill))
         return cls(center + dist * d, center, up, fov=fov, width=w, height=h)

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import logging
 import os
+import re
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -10,6 +12,18 @@ import numpy as np
 from .errors import MeshError, MeshFileError
 
 log = logging.getLogger("lines3d")
+log.addHandler(logging.NullHandler())  # a library logs; the application decides what is shown
+
+
+#: The range of sizes lines3d computes with in float64: no coordinate beyond MAX_COORDINATE in
+#: magnitude (fourth powers of lengths must stay finite), and a mesh at least MIN_EXTENT across
+#: (its bounding-box diagonal; curvature derivatives go as 1 / size^2).
+MAX_COORDINATE = 1e50
+MIN_EXTENT = 1e-50
+
+#: Faces with less area than this times the squared mean edge length count as slivers: their
+#: normal is noise (a needle's normal can point anywhere), so they never make a crease.
+SLIVER_AREA = 1e-8
 
 
 def _frozen(a):
@@ -107,17 +121,29 @@ class Curvature:
 
     @classmethod
     def compute(cls, surface, smoothing):
+        """Curvature of ``surface``, computed on a copy moved to the origin and scaled to unit size.
+
+        libigl's fit has absolute tolerances: below a size of about 1e-15 it returns no curvature
+        (contours vanish) and at 1e-150 it crashes the process; far from the origin it loses
+        digits. Curvature scales exactly (k as 1/s, C as 1/s^2, fs as s), so the result is
+        scaled back and does not depend on the mesh's size or position.
+        """
         from . import curvature as cv
 
         V, F, N = surface.vertices, surface.faces, surface.normals
-        k1, k2, e1, e2 = cv.principal_curvature(V, F, N)
-        areas = cv.corner_areas(V, F)
-        C = cv.curvature_derivative(V, F, N, k1, k2, e1, e2, corner_areas=areas)
+        lo, hi = V.min(axis=0), V.max(axis=0)
+        size = float(np.linalg.norm(hi - lo))
+        size = size if size > 0 and np.isfinite(size) else 1.0
+        U = (V - 0.5 * (lo + hi)) / size
+        k1, k2, e1, e2 = cv.principal_curvature(U, F, N)
+        areas = cv.corner_areas(U, F)
+        C = cv.curvature_derivative(U, F, N, k1, k2, e1, e2, corner_areas=areas)
         if smoothing > 0:
-            sigma = smoothing * surface.mean_edge_length
-            k1, k2, e1, e2, C = cv.smooth_curvature(V, F, N, k1, k2, e1, e2, C, sigma, corner_areas=areas)
+            sigma = smoothing * surface.mean_edge_length / size
+            k1, k2, e1, e2, C = cv.smooth_curvature(U, F, N, k1, k2, e1, e2, C, sigma, corner_areas=areas)
+        fs = cv.feature_size(U, k1, k2)
         Curvature.computed += 1
-        return cls(k1, k2, e1, e2, C, cv.feature_size(V, k1, k2))
+        return cls(k1 / size, k2 / size, e1, e2, C / size ** 2, fs * size)
 
 
 def _edge_topology(faces, with_order=False):
@@ -184,9 +210,10 @@ class Mesh:
     @cached_property
     def vertex_normals(self):
         """(n, 3) area-weighted unit vertex normals (zero for unreferenced vertices)."""
-        acc = np.zeros_like(self.vertices)
-        for k in range(3):
-            np.add.at(acc, self.faces[:, k], self._face_cross)
+        corner = self.faces.reshape(-1)
+        weighted = np.repeat(self._face_cross, 3, axis=0)
+        n = len(self.vertices)
+        acc = np.stack([np.bincount(corner, weighted[:, c], minlength=n) for c in range(3)], axis=1)
         return _frozen(_unit(acc))
 
     @cached_property
@@ -250,7 +277,9 @@ class Mesh:
         """(e,) deviation angle arccos(n1 . n2) in radians across two-face edges, 0 elsewhere.
 
         A neighbour with the opposite winding is flipped first, so inconsistent
-        orientation does not read as a fold.
+        orientation does not read as a fold. A sliver (area below ``SLIVER_AREA`` times the
+        squared mean edge length) has no reliable normal, so its edges get 0 too: a needle
+        face along an edge would otherwise draw that edge as a crease.
         """
         f1, f2 = self.edge_faces[:, 0], self.edge_faces[:, 1]
         two = f2 >= 0
@@ -259,7 +288,8 @@ class Mesh:
         flip = two & ~self._topology[4]  # a neighbour wound the other way: compare -n2
         d = np.einsum("ij,ij->i", n1, n2)
         d = np.where(flip, -d, d)
-        ok = two & (np.linalg.norm(n1, axis=1) > 0) & (np.linalg.norm(n2, axis=1) > 0)
+        solid = self.face_areas > SLIVER_AREA * self.mean_edge_length ** 2
+        ok = two & solid[f1] & solid[np.where(two, f2, f1)]
         return _frozen(np.where(ok, np.arccos(np.clip(d, -1.0, 1.0)), 0.0))
 
     def crease_edges(self, angle):
@@ -280,12 +310,304 @@ class Mesh:
             self._cache[key] = Curvature.compute(self.smooth_surface(crease_angle), smoothing)
         return self._cache[key]
 
+    def cleaned(self) -> "Mesh":
+        """This mesh repaired for drawing by :func:`repair` with its defaults: welded, without
+        degenerate or duplicated faces, coherently wound. Computed once and cached; ``self``
+        when nothing needs to change. Each change is logged (logger ``"lines3d"``, INFO).
+        :func:`lines3d.extract` and :func:`lines3d.load` draw and return this mesh."""
+        if "cleaned" not in self._cache:
+            fixed, report = repair(self)
+            for message in report.messages():
+                log.info("%s", message)
+            self._cache["cleaned"] = (fixed, report)
+        return self._cache["cleaned"][0]
+
+    @property
+    def repair_report(self) -> "RepairReport":
+        """The :class:`RepairReport` of :meth:`cleaned` (computes it on first use)."""
+        self.cleaned()
+        return self._cache["cleaned"][1]
+
     def smooth_surface(self, crease_angle):
         """The mesh split along creases sharper than ``crease_angle`` degrees (cached)."""
         key = ("smooth", float(crease_angle))
         if key not in self._cache:
             self._cache[key] = SmoothSurface(self, self.crease_edges(crease_angle))
         return self._cache[key]
+
+
+# --- repair ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RepairReport:
+    """What :func:`repair` changed. Vertices are never moved, removed or reordered.
+
+    welded_vertices : int        vertices whose corners moved to an identical earlier position
+    degenerate_faces : int       faces dropped because they repeat a vertex (after welding)
+    duplicate_faces : int        faces dropped because an earlier face has the same three vertices
+    flipped_faces : int          faces whose winding was reversed
+    components : int             connected components over manifold edges
+    reversed_components : int    closed components turned outward (most of their faces faced inward)
+    non_orientable_edges : int   manifold edges still inconsistent (Moebius-like components)
+    unreferenced_vertices : int  vertices no face uses (kept; they do not affect drawings)
+    """
+
+    welded_vertices: int = 0
+    degenerate_faces: int = 0
+    duplicate_faces: int = 0
+    flipped_faces: int = 0
+    components: int = 0
+    reversed_components: int = 0
+    non_orientable_edges: int = 0
+    unreferenced_vertices: int = 0
+
+    @property
+    def changed(self) -> bool:
+        """Whether the faces were changed at all."""
+        return bool(self.welded_vertices or self.degenerate_faces or self.duplicate_faces or self.flipped_faces)
+
+    def messages(self):
+        """One short sentence per change (or problem left), for logging."""
+        out = []
+        if self.welded_vertices:
+            out.append(f"welded {self.welded_vertices} duplicated vertex positions")
+        if self.degenerate_faces:
+            out.append(f"dropped {self.degenerate_faces} degenerate faces (a repeated vertex)")
+        if self.duplicate_faces:
+            out.append(f"dropped {self.duplicate_faces} duplicated faces")
+        if self.flipped_faces:
+            why = (f", turning {self.reversed_components} inside-out closed components outward"
+                   if self.reversed_components else "")
+            out.append(f"flipped {self.flipped_faces} faces for a consistent winding{why}")
+        if self.non_orientable_edges:
+            out.append(f"{self.non_orientable_edges} edges stay inconsistently wound (non-orientable surface)")
+        return out
+
+
+def _mix(x):
+    """splitmix64's finalizer: every input bit reaches every output bit (uint64 arrays)."""
+    x = x ^ (x >> np.uint64(30))
+    x = x * np.uint64(0xBF58476D1CE4E5B9)
+    x = x ^ (x >> np.uint64(27))
+    x = x * np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
+
+
+def _weld_map(V, referenced):
+    """(n,) int: each referenced vertex -> the first referenced vertex at its exact position
+    (itself when unique); unreferenced vertices map to themselves.
+
+    Rows are hashed from their bit patterns and sorted once; rows in a run of equal hashes
+    are compared exactly, and only runs that hold a hash collision are sorted row-wise.
+    """
+    n = len(V)
+    canonical = np.arange(n)
+    ref = np.flatnonzero(referenced)
+    k = len(ref)
+    if k < 2:
+        return canonical
+    bits = np.ascontiguousarray(V[ref] + 0.0).view(np.uint64)  # + 0.0: -0.0 and 0.0 weld
+    with np.errstate(over="ignore"):
+        h = _mix(_mix(_mix(bits[:, 0]) ^ bits[:, 1]) ^ bits[:, 2])
+    order = np.argsort(h, kind="stable")  # stable: each run of equal hashes in vertex order
+    hs = h[order]
+    start = np.ones(k, bool)
+    start[1:] = hs[1:] != hs[:-1]
+    if start.all():
+        return canonical
+    run = np.cumsum(start) - 1
+    first = order[start][run]  # the lowest row of each hash run
+    local = np.empty(k, np.int64)
+    local[order] = first
+    differ = np.any(bits[order] != bits[first], axis=1)  # a hash collision, rare
+    if differ.any():  # sort out the runs that hold collisions exactly
+        idx = np.sort(order[np.isin(run, run[differ])])
+        sub = bits[idx]
+        o = np.lexsort((idx, sub[:, 2], sub[:, 1], sub[:, 0]))  # equal rows together, lowest index first
+        s = sub[o]
+        new = np.ones(len(o), bool)
+        new[1:] = np.any(s[1:] != s[:-1], axis=1)
+        local[idx[o]] = idx[o][new][np.cumsum(new) - 1]
+    canonical[ref] = ref[local]
+    return canonical
+
+
+def _face_keys_order(F, n):
+    """Sort order of the faces by their sorted vertex triple, and whether each is a repeat of the previous."""
+    S = np.sort(F, axis=1)
+    if n < 2_000_000:  # n^3 fits an int64
+        key = (S[:, 0] * n + S[:, 1]) * n + S[:, 2]
+        order = np.argsort(key, kind="stable")
+        ks = key[order]
+        repeat = np.r_[False, ks[1:] == ks[:-1]]
+    else:
+        order = np.lexsort((S[:, 2], S[:, 1], S[:, 0]))
+        s = S[order]
+        repeat = np.r_[False, np.all(s[1:] == s[:-1], axis=1)]
+    return order, repeat
+
+
+def _orient(mesh):
+    """Per-face flips (m,) bool that orient each component coherently, plus counts.
+
+    The face graph links the two faces of every manifold edge; an edge whose two half-edges
+    run the same way has parity 1. One breadth-first search from a virtual root joined to
+    the first face of each component gives a spanning forest; the flip of a face is the
+    parity of its tree path to its component's root, found by pointer jumping (log depth
+    vectorized steps). A closed component is then turned so its signed volume is positive,
+    an open one so that most of its faces keep their given winding.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+    F, V = mesh.faces, mesh.vertices
+    m = len(F)
+    f1, f2 = mesh.edge_faces[:, 0], mesh.edge_faces[:, 1]
+    two = mesh.edge_face_count == 2
+    odd = two & ~mesh._topology[4]  # the two faces wind the same way along the edge
+    a, b = f1[two], f2[two]
+    # one graph edge per face pair (faces repeated without drop_duplicates share several edges,
+    # all of the same parity), no self-loops; weights 1 (keep) or 2 (flip), as 0 means no edge
+    lo, hi, w = np.minimum(a, b), np.maximum(a, b), odd[two].astype(np.int8) + 1
+    G = coo_matrix((w, (lo, hi)), shape=(m, m)).tocsr()  # sums repeated pairs
+    if G.nnz < len(lo) or (lo == hi).any():  # only without drop_degenerate / drop_duplicates
+        _, first = np.unique(lo * m + hi, return_index=True)
+        first = first[lo[first] != hi[first]]
+        lo, hi, w = lo[first], hi[first], w[first]
+        G = coo_matrix((w, (lo, hi)), shape=(m, m)).tocsr()
+    ncomp, label = connected_components(G, directed=False)
+    flips = np.zeros(m, bool)
+    roots = np.unique(label, return_index=True)[1]  # the first face of each component
+    if odd.any():
+        Gv = coo_matrix((np.concatenate([w, np.ones(len(roots), np.int8)]),
+                         (np.concatenate([lo, np.full(len(roots), m)]), np.concatenate([hi, roots]))),
+                        shape=(m + 1, m + 1)).tocsr()
+        Gs = Gv + Gv.T  # symmetric, so G[i, j] reads the edge either way
+        _, pred = breadth_first_order(Gs, m, directed=False, return_predecessors=True)
+        pred = pred[:m]
+        parent = np.where(pred >= 0, pred, m)
+        x = np.zeros(m + 1, np.int8)
+        x[:m] = np.asarray(Gs[np.arange(m), parent]).reshape(-1) - 1  # parity of the tree edge
+        x[roots] = 0
+        p = np.append(parent, m)
+        while True:  # pointer jumping: x[f] becomes the parity of the path f -> root
+            done = p[p] == p
+            if done.all():
+                break
+            x = x ^ x[p]
+            p = p[p]
+        flips = x[:m].astype(bool)
+    # closed components: all their edges have two faces
+    count_at = mesh.edge_face_count[mesh.face_edges]  # (m, 3)
+    open_comp = np.zeros(ncomp, bool)
+    open_comp[label[(count_at != 2).any(axis=1)]] = True
+    closed = ~open_comp[label]
+    Fc, ref = F[closed], V[F[roots, 0]][label[closed]]  # a point of each face's component
+    q0, q1, q2 = (V[Fc[:, k]] - ref for k in range(3))
+    cx = q1[:, 1] * q2[:, 2] - q1[:, 2] * q2[:, 1]
+    cy = q1[:, 2] * q2[:, 0] - q1[:, 0] * q2[:, 2]
+    cz = q1[:, 0] * q2[:, 1] - q1[:, 1] * q2[:, 0]
+    vol6 = q0[:, 0] * cx + q0[:, 1] * cy + q0[:, 2] * cz
+    vol6 = np.where(flips[closed], -vol6, vol6)
+    size = np.bincount(label, minlength=ncomp)
+    volume = np.bincount(label[closed], vol6, minlength=ncomp)
+    scale = np.bincount(label[closed], np.abs(vol6), minlength=ncomp)
+    flipped = np.bincount(label, flips, minlength=ncomp)
+    turn = np.where(~open_comp & (np.abs(volume) > 1e-9 * scale), volume < 0, 2 * flipped > size)
+    flips ^= turn[label]
+    final = np.bincount(label, flips, minlength=ncomp)
+    reversed_closed = int((~open_comp & (2 * final > size)).sum())  # most of the faces were inward
+    still = odd[two] ^ (flips[a] != flips[b])
+    return flips, ncomp, reversed_closed, int(still.sum())
+
+
+def repair(mesh, *, weld=True, drop_degenerate=True, drop_duplicates=True, orient=True):
+    """Clean a mesh for drawing: a new Mesh (or ``mesh`` itself when nothing changes) and a report.
+
+    Vertices are kept as they are, in their order; only the faces change:
+
+    - ``weld``: corners on identical vertex positions (exact, bitwise; -0.0 equals 0.0) are
+      re-pointed to the first such vertex, so STL soups and texture seams become connected;
+    - ``drop_degenerate``: faces that repeat a vertex are dropped (zero-area faces with three
+      distinct vertices are kept: they hold the topology together and are harmless);
+    - ``drop_duplicates``: a face with the same three vertices as an earlier one (either
+      winding) is dropped;
+    - ``orient``: faces are flipped so that each connected component (over edges with exactly
+      two faces) is coherently wound; closed components end with a positive signed volume
+      (outward normals), open ones keep the winding of the majority of their faces.
+
+    Caveat: a closed component meant to face inward (the wall of a cavity inside a solid) is
+    turned outward too. Pass ``orient=False`` to keep windings as given.
+
+    The returned mesh counts as cleaned (its :meth:`Mesh.cleaned` is itself), so
+    :func:`lines3d.extract` draws it as it is: ``repair(mesh, orient=False)[0]`` is how to
+    draw a mesh without re-orientation. The work is linear in the mesh size (sorts, one
+    breadth-first search, pointer jumping): at 2M faces 2.5 s on a clean mesh, 3 s with
+    600k flips, 5.5 s for an STL-like soup (2-core machine; pymeshlab's filters took 6-21 s).
+
+    Parameters
+    ----------
+    mesh : Mesh, trimesh.Trimesh or (vertices, faces)
+
+    Returns
+    -------
+    (Mesh, RepairReport)
+
+    Raises
+    ------
+    MeshError
+        When no face survives (every face repeats a vertex).
+
+    Example
+    -------
+    >>> V = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]]
+    >>> fixed, report = repair(Mesh(V, [[0, 1, 2], [1, 2, 3]]))  # the second face is wound backwards
+    >>> report.flipped_faces, fixed.faces.tolist()
+    (1, [[0, 1, 2], [1, 3, 2]])
+    """
+    mesh = as_mesh(mesh, clean=False)
+    F = mesh.faces
+    V = mesh.vertices
+    n, m0 = len(V), len(F)
+    welded = degenerate = duplicate = 0
+    if weld:
+        canonical = _weld_map(V, mesh.referenced_vertices)
+        moved = canonical != np.arange(n)
+        if moved.any():
+            welded = int((moved & mesh.referenced_vertices).sum())
+            F = canonical[F]
+    keep = np.ones(len(F), bool)
+    if drop_degenerate:
+        keep = (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 2] != F[:, 0])
+        degenerate = int((~keep).sum())
+    if drop_duplicates:
+        order, repeat = _face_keys_order(F, n)
+        dup = np.zeros(len(F), bool)
+        dup[order[repeat]] = True  # stable sort: the first of equal faces is not a repeat
+        if drop_degenerate:
+            dup &= keep  # counted once, as degenerate
+        duplicate = int(dup.sum())
+        keep &= ~dup
+    if not keep.any():
+        raise MeshError(f"the mesh has no usable faces: all {m0} faces repeat a vertex"
+                        + (" (after welding identical positions)" if welded else ""))
+    if keep.all() and not welded:
+        work = mesh
+    else:
+        work = Mesh(V, F[keep])
+    flipped = reversed_closed = still = 0
+    ncomp = 0
+    if orient:
+        flips, ncomp, reversed_closed, still = _orient(work)
+        flipped = int(flips.sum())
+        if flipped:
+            G = work.faces.copy()
+            G[flips] = G[flips][:, [0, 2, 1]]
+            work = Mesh(V, G)
+    report = RepairReport(welded, degenerate, duplicate, flipped, ncomp, reversed_closed, still,
+                          int(n - work.referenced_vertices.sum()))
+    work._cache["cleaned"] = (work, RepairReport(components=ncomp, non_orientable_edges=still,
+                                                 unreferenced_vertices=report.unreferenced_vertices))
+    return work, report
 
 
 def _validate(vertices, faces):
@@ -306,7 +628,7 @@ def _validate(vertices, faces):
     if np.issubdtype(F.dtype, np.floating):
         if not np.all(np.isfinite(F)) or np.any(F != np.round(F)):
             raise MeshError(f"faces must be integers, got non-integer values ({F.dtype})")
-    elif not (np.issubdtype(F.dtype, np.integer) or F.dtype == bool):
+    elif not np.issubdtype(F.dtype, np.integer):
         raise MeshError(f"faces must be (m, 3) integers, got {F.dtype}")
     V = V.astype(np.float64)
     bad = ~np.isfinite(V)
@@ -316,19 +638,37 @@ def _validate(vertices, faces):
     lo, hi = F.min(), F.max()
     if lo < 0 or hi >= len(V):
         raise MeshError(f"face indices must be in [0, {len(V) - 1}], got values in [{int(lo)}, {int(hi)}]")
-    return _frozen(V), _frozen(F.astype(np.int64))
+    F = F.astype(np.int64)
+    big = np.abs(V) > MAX_COORDINATE
+    if big.any():
+        row = int(np.argwhere(big)[0, 0])
+        raise MeshError(f"vertex coordinates must be at most {MAX_COORDINATE:g} in magnitude (squared lengths "
+                        f"must not overflow), vertex {row} is {V[row].tolist()}; rescale the mesh")
+    used = np.zeros(len(V), bool)
+    used[F.reshape(-1)] = True
+    P = V[used] if not used.all() else V
+    extent = float(np.linalg.norm(P.max(axis=0) - P.min(axis=0)))
+    if 0 < extent < MIN_EXTENT:
+        raise MeshError(f"the mesh is {extent:.3g} across, below the smallest size lines3d draws "
+                        f"({MIN_EXTENT:g}); rescale the mesh")
+    return _frozen(V), _frozen(F)
 
 
-def as_mesh(obj) -> Mesh:
-    """A Mesh from a Mesh, a trimesh.Trimesh / Scene, or a (vertices, faces) pair."""
+def as_mesh(obj, clean=True) -> Mesh:
+    """A Mesh from a Mesh, a trimesh.Trimesh / Scene, or a (vertices, faces) pair.
+
+    With ``clean`` (the default), the result is :meth:`Mesh.cleaned`: repaired for drawing.
+    """
     if isinstance(obj, Mesh):
-        return obj
-    mod = type(obj).__module__ or ""
-    if mod.startswith("trimesh"):
-        return _from_trimesh(obj)
-    if isinstance(obj, (tuple, list)) and len(obj) == 2:
-        return Mesh(*obj)
-    raise MeshError(f"expected a lines3d.Mesh, a trimesh.Trimesh or (vertices, faces), got {type(obj).__name__}")
+        mesh = obj
+    elif (type(obj).__module__ or "").startswith("trimesh"):
+        mesh = _from_trimesh(obj)
+    elif isinstance(obj, (tuple, list)) and len(obj) == 2:
+        mesh = Mesh(*obj)
+    else:
+        raise MeshError(f"expected a lines3d.Mesh, a trimesh.Trimesh or (vertices, faces), got "
+                        f"{type(obj).__name__}")
+    return mesh.cleaned() if clean else mesh
 
 
 def _from_trimesh(obj) -> Mesh:
@@ -345,28 +685,68 @@ def _from_trimesh(obj) -> Mesh:
     return Mesh(np.asarray(obj.vertices), np.asarray(obj.faces))
 
 
+#: File formats :func:`load` reads (by extension). All are plain geometry: none can run code.
+#: Scene formats that can pull in other files (glTF's external buffers and images, 3MF, DAE,
+#: and trimesh's own loaders for archives and URLs) are left out on purpose; a self-contained
+#: binary glTF (.glb) is read from its bytes alone, with nothing resolved outside it.
+FORMATS = ("obj", "ply", "off", "stl", "glb")
+
+
 def load(path) -> Mesh:
-    """Load a triangle mesh from any file format trimesh reads, keeping the vertex order."""
+    """Load a triangle mesh file (.obj, .ply, .off, .stl or .glb), keeping the vertex order.
+
+    The file is read from its own bytes only: references to other files (an OBJ's material
+    library and textures, a glTF's external buffers) are not followed. The mesh is returned
+    :meth:`~Mesh.cleaned`: identical positions welded (STL soups, texture seams), degenerate
+    and duplicated faces dropped, windings made coherent; each change is logged.
+
+    Raises
+    ------
+    MeshFileError
+        A missing, empty, unreadable, truncated or unsupported file, or one that holds no
+        valid triangle mesh; the message names the file.
+    """
     path = os.fspath(path)
     if not os.path.exists(path):
         raise MeshFileError(f"mesh file not found: {path}")
     if os.path.isdir(path):
         raise MeshFileError(f"expected a mesh file, got a directory: {path}")
-    if os.path.getsize(path) == 0:
+    ext = os.path.splitext(path)[1].lower().lstrip(".")
+    if ext not in FORMATS:
+        shown = f".{ext}" if ext else "no extension"
+        raise MeshFileError(f"unsupported mesh format ({shown}): {path}; lines3d reads "
+                            + ", ".join("." + f for f in FORMATS))
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read()
+    except OSError as exc:
+        raise MeshFileError(f"cannot read mesh file {path}: {exc.strerror or exc}") from None
+    if not data:
         raise MeshFileError(f"mesh file is empty: {path}")
+    if ext == "glb":
+        _check_glb(path, data)
+    import io
+
     import trimesh
 
     try:
-        obj = trimesh.load(path, process=False, force="mesh")
+        # a file object and no resolver: nothing outside these bytes is opened
+        obj = trimesh.load(io.BytesIO(data), file_type=ext, process=False, force="mesh")
+    except MemoryError:
+        raise MeshFileError(f"cannot read mesh file {path}: it declares more data than fits in memory") from None
     except Exception as exc:  # trimesh raises many kinds of errors for junk
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise MeshFileError(f"cannot read mesh file {path}: {msg}") from None
+        text = " ".join(str(exc).split())[:200]
+        if isinstance(exc, (KeyError, IndexError, TypeError, AttributeError, AssertionError)) or len(text) < 12:
+            text = f"{type(exc).__name__}: {text}" if text else type(exc).__name__  # 'x' alone says nothing
+        raise MeshFileError(f"cannot read mesh file {path}: not a valid {ext.upper()} file ({text})") from None
     try:
         mesh = _from_trimesh(obj)
+        _check_complete(path, mesh, data)
+        return mesh.cleaned()
+    except MeshFileError:
+        raise
     except MeshError as exc:
         raise MeshFileError(f"cannot read mesh file {path}: {exc}") from None
-    _check_complete(path, mesh)
-    return weld(mesh)
 
 
 def weld(mesh: Mesh) -> Mesh:
@@ -374,39 +754,69 @@ def weld(mesh: Mesh) -> Mesh:
 
     The vertex array is kept as it is, in its order; faces are re-pointed to the first
     vertex at each position, so the copies become unreferenced. Returns ``mesh`` itself
-    when no two referenced vertices coincide.
+    when no two referenced vertices coincide. :func:`repair` does this and more.
     """
-    V = mesh.vertices
-    _, first, inverse = np.unique(V, axis=0, return_index=True, return_inverse=True)
-    canonical = first[inverse.reshape(-1)]
-    if np.array_equal(canonical, np.arange(len(V))):
-        return mesh
+    canonical = _weld_map(mesh.vertices, mesh.referenced_vertices)
     F = canonical[mesh.faces]
     if np.array_equal(F, mesh.faces):
         return mesh
-    log.info("welded %d duplicated vertex positions", int(len(V) - len(first)))
-    return Mesh(V, F)
+    return Mesh(mesh.vertices, F)
 
 
-def _check_complete(path, mesh):
-    """Catch truncated files that trimesh reads without complaint (PLY counts, a cut last OBJ line)."""
+def _check_glb(path, data):
+    """Refuse a binary glTF whose buffers or images live in other files: only its own bytes are read."""
+    import json
+    import struct
+
+    try:
+        magic, _, _ = struct.unpack_from("<4sII", data, 0)
+        length, kind = struct.unpack_from("<I4s", data, 12)
+        if magic != b"glTF" or kind != b"JSON":
+            raise ValueError("no glTF header")
+        doc = json.loads(data[20:20 + length].decode("utf-8"))
+    except (struct.error, ValueError, UnicodeDecodeError) as exc:
+        raise MeshFileError(f"cannot read mesh file {path}: not a valid GLB file ({exc})") from None
+    for group in ("buffers", "images"):
+        for item in doc.get(group, []) if isinstance(doc, dict) else []:
+            uri = item.get("uri") if isinstance(item, dict) else None
+            if isinstance(uri, str) and not uri.startswith("data:"):
+                raise MeshFileError(f"mesh file {path} refers to another file ({uri[:60]!r}); lines3d only "
+                                    "reads self-contained files")
+
+
+# a face line holding the index 0 (the literal "\nf" prefix makes the scan fast: ~20 ms per MB)
+_OBJ_ZERO_INDEX = re.compile(rb"\n[ \t]*f[ \t][^\n]*?(?<=[ \t])0(?:/[^ \t\r\n]*)?(?=[ \t\r\n]|$)")
+
+
+def _check_complete(path, mesh, data):
+    """Catch files trimesh reads without complaint: truncated PLY (element counts) or OBJ (a cut
+    last face line), and OBJ faces with the invalid index 0 (OBJ counts from 1)."""
     ext = os.path.splitext(path)[1].lower()
-    with open(path, "rb") as fh:
-        if ext == ".ply":
-            header = fh.read(65536).split(b"end_header", 1)[0].decode("latin-1", "replace")
-            counts = {}
-            for line in header.splitlines():
-                parts = line.split()
-                if len(parts) == 3 and parts[0] == "element" and parts[2].isdigit():
-                    counts[parts[1]] = int(parts[2])
-            for name, have in (("vertex", len(mesh.vertices)), ("face", len(mesh.faces))):
-                if name in counts and have < counts[name]:
-                    raise MeshFileError(f"mesh file {path} is truncated: its header declares {counts[name]} "
-                                        f"{name} elements, only {have} were read")
-        elif ext == ".obj":
-            fh.seek(max(0, os.path.getsize(path) - 4096))
-            lines = [l.strip() for l in fh.read().splitlines() if l.strip()]
-            last = lines[-1].split() if lines else []
-            if last and last[0] == b"f" and len(last) < 4:
-                raise MeshFileError(f"mesh file {path} is truncated or malformed: its last face line "
-                                    f"{b' '.join(last).decode('latin-1')!r} has fewer than 3 vertices")
+    if ext == ".ply":
+        header = data[:65536].split(b"end_header", 1)[0].decode("latin-1", "replace")
+        counts = {}
+        for line in header.splitlines():
+            parts = line.split()
+            if len(parts) == 3 and parts[0] == "element" and parts[2].isdigit():
+                counts[parts[1]] = int(parts[2])
+        for name, have in (("vertex", len(mesh.vertices)), ("face", len(mesh.faces))):
+            if name in counts and have < counts[name]:
+                raise MeshFileError(f"mesh file {path} is truncated: its header declares {counts[name]} "
+                                    f"{name} elements, only {have} were read")
+    elif ext == ".obj":
+        lines = [l.strip() for l in data[-4096:].splitlines() if l.strip()]
+        last = lines[-1].split() if lines else []
+        if last and last[0] == b"f" and len(last) < 4:
+            raise MeshFileError(f"mesh file {path} is truncated or malformed: its last face line "
+                                f"{b' '.join(last).decode('latin-1')!r} has fewer than 3 vertices")
+        head = b"\n" + data[:4096]  # the first line has no newline before it
+        bad = _OBJ_ZERO_INDEX.search(head)
+        at = bad.start() if bad else None  # offset in data of the newline ending the line before
+        if bad is None:
+            bad = _OBJ_ZERO_INDEX.search(data, 4000)
+            at = bad.start() + 1 if bad else None
+        if bad is not None:
+            line = data.count(b"\n", 0, at) + 1
+            text = data[at:].split(b"\n", 1)[0].strip().decode("latin-1")[:60]
+            raise MeshFileError(f"mesh file {path} is malformed: line {line} has the face index 0 "
+                                f"(OBJ indices start at 1): {text!r}")

@@ -130,3 +130,55 @@ def prism(n=8, radius=1.0, height=2.0, nz=5, capped=True):
     caps = [np.stack([np.full(n, top), ring + nz - 1, nxt + nz - 1], 1),
             np.stack([np.full(n, bottom), nxt, ring], 1)]
     return P, np.concatenate([F] + caps).astype(np.int64)
+
+
+# --- ugly meshes (robustness tests) -----------------------------------------------------------------
+def flip_faces(F, fraction=0.3, seed=0):
+    """F with a random ``fraction`` of its faces re-wound as (a, c, b), and the flip mask."""
+    rng = np.random.default_rng(seed)
+    flip = rng.random(len(F)) < fraction
+    G = F.copy()
+    G[flip] = G[flip][:, [0, 2, 1]]
+    return G, flip
+
+
+def soup(V, F):
+    """Every face on its own three vertex copies (an STL soup)."""
+    return V[F].reshape(-1, 3), np.arange(3 * len(F)).reshape(-1, 3)
+
+
+def split_with_zero_area_face(V, F, face=0):
+    """Split edge (a, b) of ``face`` at its exact midpoint m and close the T-junction with the
+    zero-area face (a, m, b): still watertight, one face has no area at all."""
+    a, b, c = F[face]
+    m = len(V)
+    V = np.vstack([V, 0.5 * (V[a] + V[b])])
+    F = np.vstack([np.delete(F, face, axis=0), [[a, m, c], [m, b, c], [a, b, m]]])
+    return V, F
+
+
+def with_fin(V, F, face=0, height=0.5):
+    """A fin triangle hinged on the first edge of ``face``: that edge gets three faces."""
+    a, b = F[face, 0], F[face, 1]
+    apex = 0.5 * (V[a] + V[b]) + height * (0.5 * (V[a] + V[b]) / np.linalg.norm(0.5 * (V[a] + V[b])))
+    return np.vstack([V, apex]), np.vstack([F, [[b, a, len(V)]]])
+
+
+def mobius(n=40, width=0.3):
+    """A Moebius strip (one boundary loop, not orientable), n quads around."""
+    u = 2 * np.pi * np.arange(n) / n
+    P = np.concatenate([np.stack([(1 + w * np.cos(u / 2)) * np.cos(u), (1 + w * np.cos(u / 2)) * np.sin(u),
+                                  w * np.sin(u / 2)], -1) for w in (-width, width)])
+    i = np.arange(n)
+    j = (i + 1) % n
+    a0, a1 = i, i + n
+    b0, b1 = np.where(j == 0, n + j, j), np.where(j == 0, j, n + j)  # the half twist at the seam
+    return P, np.concatenate([np.stack([a0, b0, b1], 1), np.stack([a0, b1, a1], 1)]).astype(np.int64)
+
+
+def with_holes(V, F, centres, radius):
+    """Drop the faces whose centroid lies within ``radius`` of any of ``centres`` (k, 3)."""
+    c = V[F].mean(axis=1)
+    d = np.linalg.norm(c[:, None, :] - np.asarray(centres, float)[None], axis=2).min(axis=1)
+    return V, F[d > radius]
+
