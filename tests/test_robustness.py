@@ -9,9 +9,9 @@ The default run takes about 20 s. A longer property run (3000 examples per strat
 
     LINES3D_LONG=1 python -m pytest tests/test_robustness.py -q
 
-Known bugs in files this test does not own are listed in ``KNOWN_BUGS``: the property test
-tolerates exactly those, and each has its own ``xfail`` test with a minimal repro. When a fix
-lands, its xfail test passes (XPASS): remove the entry and the marker.
+Known bugs in files this test does not own can be listed in ``KNOWN_BUGS`` while a fix is
+pending: the property test then tolerates exactly those (one at present, with an xfail repro).
+Each bug it found has a regression test with a minimal repro at the end of the property section.
 """
 import errno
 import logging
@@ -150,7 +150,8 @@ def _glb(path, external=True):
     doc = {"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "scene": 0, "nodes": [{"mesh": 0}],
            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
            "buffers": [{"byteLength": len(blob)}],
-           "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 12}],
+           "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36},
+                           {"buffer": 0, "byteOffset": 36, "byteLength": 12}],
            "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "max": [1, 1, 0],
                           "min": [0, 0, 0]}, {"bufferView": 1, "componentType": 5125, "count": 3, "type": "SCALAR"}]}
     if external:
@@ -515,9 +516,7 @@ def test_extreme_but_supported_scales_draw_the_same_contour(sphere, scale):
     V, F = sphere
     view = dict(direction=(0.3, 0.4, 1), width=W, height=H)
     base = lines3d.extract((V, F), lines3d.Camera.fit((V, F), **view), lines=["contours"]).pixels("contours")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # KNOWN_BUGS: curvature_lines.py warns at small scales
-        d = lines3d.extract((V * scale, F), lines3d.Camera.fit((V * scale, F), **view), lines=["contours"])
+    d, _ = strict_extract((V * scale, F), lines3d.Camera.fit((V * scale, F), **view), lines=["contours"])
     (a,) = d.pixels("contours")
     assert cKDTree(base[0]).query(a)[0].max() < 1e-3
 
@@ -531,7 +530,6 @@ def test_sizes_outside_the_supported_range_are_refused(sphere):
     lines3d.Mesh(np.vstack([V * 1e-49, [[7.0, 0, 0]]]), F)  # the extent counts referenced vertices only
 
 
-@pytest.mark.xfail(reason="KNOWN_BUGS: curvature_lines.py overflows (a warning) at small scales", strict=False)
 def test_scale_1e_minus_6_all_kinds_without_warnings(sphere):
     V, F = sphere
     small = (V * 1e-6, F)
@@ -575,30 +573,21 @@ def test_svg_escapes_titles_and_labels(small_drawing):
 #: Failures from files this test does not own, tolerated by the property test until fixed:
 #: (exception or warning class, file of the innermost lines3d frame) -> the fix needed.
 KNOWN_BUGS = {
-    ("ZeroDivisionError", "visibility.py"):
-        "visibility._kernels(): numba's default error_model='python' raises on x / 0 in _project and "
-        "_rasterize (a vertex in the eye plane); compile with error_model='numpy' (the code already "
-        "checks isfinite afterwards)",
-    ("MemoryError", "strokes.py"):
-        "strokes.densify(): segments near the eye plane are 1e12 px long and get 1e12 samples; clip "
-        "them to the near plane and the image (plus a margin) before counting samples",
     ("RuntimeWarning", "strokes.py"):
-        "strokes.densify(), same cause: ceil(seg_px / step) beyond 2^63 warns 'invalid value encountered "
-        "in cast' (and wraps to a negative count)",
-    ("RuntimeWarning", "curvature_lines.py"):
-        "lines/curvature_lines.py: num / max(num + den k, 1e-300) (suggestive contours) and "
-        "(q2 - t) / max(q2, 1e-300) (apparent ridges) overflow at small scales; use np.divide(..., "
-        "where=...) or np.errstate",
-    ("RuntimeWarning", "chain.py"):
-        "drawing._layer -> Polylines.lengths(camera.project(...)): points in the eye plane project to "
-        "inf, np.diff warns (inf - inf); clip to the near plane first or ignore non-finite steps",
+        "strokes.densify (strokes.py:32): np.diff(pixels) of two points in the eye plane is inf - inf: 'invalid "
+        "value encountered in subtract'; wrap it in np.errstate(invalid='ignore', over='ignore') as "
+        "chain.Polylines.lengths does (repro: test_two_points_in_the_eye_plane). ~1 in 1000 property examples",
+    # e.g. ("ZeroDivisionError", "visibility.py"): "the fix needed", while a fix is pending. Fixed so far:
+    # ZeroDivisionError in visibility.py (a vertex in the eye plane), MemoryError and a cast warning in
+    # strokes.densify (segments next to the eye plane), overflow warnings in lines/curvature_lines.py
+    # (small scales), an inf - inf warning in chain.Polylines.lengths, and a segfault in libigl (see
+    # test_libigl_crash_on_axis_aligned_flat_patches_is_avoided).
 }
 
 
-def _lines3d_frame(tb_or_filename):
-    if isinstance(tb_or_filename, str):
-        return os.path.basename(tb_or_filename)
-    frames = [f for f in traceback.extract_tb(tb_or_filename) if os.sep + "lines3d" + os.sep in f.filename]
+def _lines3d_frame(tb):
+    """File name of the innermost lines3d frame of a traceback (where a numpy warning was caused)."""
+    frames = [f for f in traceback.extract_tb(tb) if os.sep + "lines3d" + os.sep in f.filename]
     return os.path.basename(frames[-1].filename) if frames else "?"
 
 
@@ -722,21 +711,19 @@ def _property_case(V, F, data):
     kinds = data.draw(st.lists(st.sampled_from(ALL), min_size=1, max_size=len(ALL), unique=True))
     visibility = data.draw(st.sampled_from([True, True, False]))
     opts = data.draw(options)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a warning stops the run where it arises, so it can be placed
         try:
             d = lines3d.extract((V, F), camera, lines=kinds, visibility=visibility, **opts)
             svg = d.svg(hidden=True)
         except lines3d.Lines3dError:
             return
-        except (ZeroDivisionError, MemoryError) as exc:
+        except (ZeroDivisionError, MemoryError, Warning) as exc:
+            kind = type(exc).__name__
             where = _lines3d_frame(exc.__traceback__)
-            if _known(type(exc).__name__, where):
+            if _known(kind, where):
                 return
-            raise
-    for w in caught:
-        where = _lines3d_frame(w.filename)
-        assert _known(w.category.__name__, where), f"{w.category.__name__} from {where}:{w.lineno}: {w.message}"
+            raise AssertionError(f"{kind} from {where}: {exc}") from exc
     for kind in d.kinds:
         for hidden in (False, True):
             P = d.lines(kind, hidden)
@@ -753,10 +740,26 @@ def _settings(n):
                     suppress_health_check=list(HealthCheck))
 
 
-@pytest.mark.skipif(not (LONG or os.environ.get("LINES3D_SOUPS")),
-                    reason="KNOWN BUG: in a fresh clone this run segfaults inside libigl's principal_curvature on "
-                           "one of the generated soups (not reproduced in the developer's tree); run it with "
-                           "LINES3D_SOUPS=1 pytest tests/test_robustness.py -k soups until fixed")
+def test_libigl_crash_on_axis_aligned_flat_patches_is_avoided():
+    """libigl's principal_curvature segfaults within a few calls on this soup (three coplanar
+    triangles touching at vertices, normal and edges axis-aligned), as the soup property test found.
+    Mesh.curvature runs it on a turned, unit-size copy without zero-area faces. In a subprocess:
+    a regression would kill it, not the test session."""
+    import subprocess
+    import sys
+
+    code = ("import numpy as np, lines3d\n"
+            "V = np.array([[1, 3, 15], [-8, 3, 6], [19, 3, 15], [-17, 3, -12], [10, 3, 6], [1, 3, 6], [10, 3, -21.]])\n"
+            "F = [[3, 0, 4], [5, 1, 2], [6, 0, 1]]\n"
+            "for _ in range(40):\n"
+            "    c = lines3d.Mesh(V, F).curvature(45.0, 0.0)\n"
+            "    assert np.isfinite(c.k1).all() and np.isfinite(c.e1).all()\n"
+            "lines3d.extract((V, F), lines3d.Camera((0, 30, 0), (0, 0, 0), (0, 0, 1), width=40, height=30))\n"
+            "print('ok')\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", (r.returncode, r.stderr[-500:])
+
+
 def test_property_random_triangle_soups():
     """Random soups: coincident, collinear, repeated and far-flung vertices, any faces."""
     from hypothesis import given, strategies as st
@@ -786,18 +789,24 @@ def test_property_damaged_analytic_meshes():
     run()
 
 
-# --- the known bugs, one minimal repro each ---------------------------------------------------------------
-@pytest.mark.xfail(raises=ZeroDivisionError, strict=False, reason=KNOWN_BUGS[("ZeroDivisionError", "visibility.py")])
-def test_known_bug_vertex_in_the_eye_plane():
+# --- bugs found by the property test, one minimal repro each -----------------------------------------------
+def test_a_vertex_in_the_eye_plane():
+    """Was a ZeroDivisionError in the rasterizer (numba's Python error model)."""
     tri = ([[1.0, 0, 0], [0, 1, -1], [-1, 0, -1]], [[0, 1, 2]])
     strict_extract(tri, lines3d.Camera((0, 0, 0), (0, 0, -1), width=W, height=H), lines=["boundaries"])
 
 
-@pytest.mark.xfail(raises=MemoryError, strict=False, reason=KNOWN_BUGS[("MemoryError", "strokes.py")])
-def test_known_bug_segment_next_to_the_eye_plane():
+def test_a_segment_next_to_the_eye_plane():
+    """Was a MemoryError (8 TiB): densify sampled a 1e12 px segment every 2 px."""
     tri = ([[1e-3, 0, -1e-12], [1, 0, -1], [0, 1, -1]], [[0, 1, 2]])
     strict_extract(tri, lines3d.Camera((0, 0, 0), (0, 0, -1), width=W, height=H), lines=["boundaries"],
                    visibility=False)
+
+
+@pytest.mark.xfail(raises=RuntimeWarning, strict=False, reason=KNOWN_BUGS[("RuntimeWarning", "strokes.py")])
+def test_two_points_in_the_eye_plane():
+    tri = ([[1.0, 0, 0], [2, 0.5, 0], [0, 0, -1]], [[0, 1, 2]])
+    strict_extract(tri, lines3d.Camera((0, 0, 0), (0, 0, -1), width=W, height=H), lines=["boundaries"])
 
 
 # === size: no quadratic step ==========================================================================
