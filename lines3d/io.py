@@ -11,13 +11,8 @@ def _reason(exc):
     return exc.strerror or type(exc).__name__
 
 
-def check_writable(path):
-    """Raise OutputError unless a file can really be created next to ``path`` (and ``path``
-    is not a directory).
-
-    The check creates and removes a temporary file in the output folder, so it also holds
-    where ``os.access`` is too optimistic: as root, on read-only mounts, on full disks.
-    """
+def _temp_beside(path):
+    """A new temporary file ``(fd, name)`` in the folder of ``path``, or OutputError saying why not."""
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     if os.path.isdir(path):
@@ -25,9 +20,19 @@ def check_writable(path):
     if not os.path.isdir(folder):
         raise OutputError(f"output directory does not exist: {folder}")
     try:
-        fd, tmp = tempfile.mkstemp(prefix=_PREFIX, suffix=_SUFFIX, dir=folder)
+        return tempfile.mkstemp(prefix=_PREFIX, suffix=_SUFFIX, dir=folder)
     except OSError as exc:
         raise OutputError(f"output directory is not writable: {folder} ({_reason(exc)})") from None
+
+
+def check_writable(path):
+    """Raise OutputError unless a file can really be created next to ``path`` (and ``path``
+    is not a directory).
+
+    The check creates and removes a temporary file in the output folder, so it also holds
+    where ``os.access`` is too optimistic: as root, on read-only mounts, on full disks.
+    """
+    fd, tmp = _temp_beside(path)
     os.close(fd)
     os.unlink(tmp)
 
@@ -47,16 +52,7 @@ def write_atomic(path, data: bytes):
     A failure (a full disk, a read-only folder, an interrupt) leaves any existing file at
     ``path`` untouched and no partial file behind; an OSError is raised as OutputError.
     """
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    if os.path.isdir(path):
-        raise OutputError(f"output path is a directory: {path}")
-    if not os.path.isdir(folder):
-        raise OutputError(f"output directory does not exist: {folder}")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=_PREFIX, suffix=_SUFFIX, dir=folder)
-    except OSError as exc:
-        raise OutputError(f"output directory is not writable: {folder} ({_reason(exc)})") from None
+    fd, tmp = _temp_beside(path)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import OptionError
+from .strokes import subdivision
 
 #: Which kind keeps a line that several kinds draw: earlier in this tuple wins. Kinds not listed
 #: come after, in the order they appear.
@@ -336,13 +337,7 @@ def _densify(S: Strokes, step) -> Strokes:
     same[inner[(inner > 0) & (inner < n)] - 1] = False
     seg = np.linalg.norm(np.diff(S.points, axis=0), axis=1)
     pieces = np.where(same, np.maximum(np.ceil(seg / step), 1), 0).astype(np.int64)
-    count = np.append(np.maximum(pieces, 1), 1)
-    src = np.repeat(np.arange(n), count)
-    first = np.repeat(np.cumsum(count) - count, count)
-    j = np.arange(len(src)) - first
-    div = np.append(pieces, 0)[src]
-    t = np.where(div > 0, j / np.maximum(div, 1), 0.0)
-    nxt = np.minimum(src + 1, n - 1)
+    src, nxt, t, j, count = subdivision(pieces)
 
     def lerp(a):
         return a[src] + (t if a.ndim == 1 else t[:, None]) * (a[nxt] - a[src])

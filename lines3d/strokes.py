@@ -19,6 +19,24 @@ def _pair_mask(P: Polylines):
     return ok
 
 
+def subdivision(pieces):
+    """Sample parameters that cut segment i of a point sequence into ``pieces[i]`` parts.
+
+    pieces : (N - 1,) int, 0 where points i and i+1 are not joined (a polyline ends).
+    Returns ``(src, nxt, t, j, count)``: each output point lies at ``t`` (M,) between points
+    ``src`` and ``nxt`` (M,); ``j`` (M,) is its index within its segment (0 at an input point)
+    and ``count`` (N,) the output points emitted per input point.
+    """
+    n = len(pieces) + 1
+    count = np.append(np.maximum(pieces, 1), 1)
+    src = np.repeat(np.arange(n), count)
+    first = np.repeat(np.cumsum(count) - count, count)
+    j = np.arange(len(src)) - first
+    div = np.append(pieces, 0)[src]
+    t = np.where(div > 0, j / np.maximum(div, 1), 0.0)
+    return src, np.minimum(src + 1, n - 1), t, j, count
+
+
 def densify(P: Polylines, pixels, step):
     """Insert points so consecutive points are at most ``step`` pixels apart.
 
@@ -29,17 +47,12 @@ def densify(P: Polylines, pixels, step):
     if n < 2:
         return P
     same = _pair_mask(P)
-    seg_px = np.linalg.norm(np.diff(pixels, axis=0), axis=1)
+    with np.errstate(invalid="ignore", over="ignore"):  # points in the eye plane project to inf
+        seg_px = np.linalg.norm(np.diff(pixels, axis=0), axis=1)
     # a segment reaching the eye plane projects to (nearly) infinite length: cap its samples
     seg_px = np.minimum(np.where(np.isfinite(seg_px), seg_px, 0.0), MAX_SEGMENT_SAMPLES * step)
     pieces = np.where(same, np.maximum(np.ceil(seg_px / step), 1), 0).astype(np.int64)
-    count = np.append(np.maximum(pieces, 1), 1)  # points emitted for each input point
-    src = np.repeat(np.arange(n), count)
-    first = np.repeat(np.cumsum(count) - count, count)
-    j = np.arange(len(src)) - first
-    div = np.append(pieces, 0)[src]
-    t = np.where(div > 0, j / np.maximum(div, 1), 0.0)
-    nxt = np.minimum(src + 1, n - 1)
+    src, nxt, t, _, count = subdivision(pieces)
     lerp = lambda a: a[src] + (t if a.ndim == 1 else t[:, None]) * (a[nxt] - a[src])
     new_offsets = np.append(np.cumsum(count) - count, len(src))[P.offsets]
     new_offsets[-1] = len(src)

@@ -573,10 +573,6 @@ def test_svg_escapes_titles_and_labels(small_drawing):
 #: Failures from files this test does not own, tolerated by the property test until fixed:
 #: (exception or warning class, file of the innermost lines3d frame) -> the fix needed.
 KNOWN_BUGS = {
-    ("RuntimeWarning", "strokes.py"):
-        "strokes.densify (strokes.py:32): np.diff(pixels) of two points in the eye plane is inf - inf: 'invalid "
-        "value encountered in subtract'; wrap it in np.errstate(invalid='ignore', over='ignore') as "
-        "chain.Polylines.lengths does (repro: test_two_points_in_the_eye_plane). ~1 in 1000 property examples",
     # e.g. ("ZeroDivisionError", "visibility.py"): "the fix needed", while a fix is pending. Fixed so far:
     # ZeroDivisionError in visibility.py (a vertex in the eye plane), MemoryError and a cast warning in
     # strokes.densify (segments next to the eye plane), overflow warnings in lines/curvature_lines.py
@@ -803,7 +799,6 @@ def test_a_segment_next_to_the_eye_plane():
                    visibility=False)
 
 
-@pytest.mark.xfail(raises=RuntimeWarning, strict=False, reason=KNOWN_BUGS[("RuntimeWarning", "strokes.py")])
 def test_two_points_in_the_eye_plane():
     tri = ([[1.0, 0, 0], [2, 0.5, 0], [0, 0, -1]], [[0, 1, 2]])
     strict_extract(tri, lines3d.Camera((0, 0, 0), (0, 0, -1), width=W, height=H), lines=["boundaries"])
