@@ -10,8 +10,9 @@ from . import examples
 from .camera import Camera
 from .drawing import DEFAULTS, Drawing, extract, kinds
 from .errors import CameraError, Lines3dError, MeshError, MeshFileError, OptionError, OutputError
-from .mesh import Mesh, load
+from .mesh import FORMATS, Mesh, RepairReport, load, repair
 
 __version__ = "0.1.0"
-__all__ = ["Camera", "Drawing", "Mesh", "load", "extract", "kinds", "examples", "DEFAULTS",
+__all__ = ["Camera", "Drawing", "Mesh", "load", "repair", "RepairReport", "FORMATS", "extract", "kinds",
+           "examples", "DEFAULTS",
            "Lines3dError", "MeshError", "MeshFileError", "CameraError", "OptionError", "OutputError"]

@@ -15,6 +15,19 @@ def cam(**kw):
     return lines3d.Camera(**args)
 
 
+def test_public_names():
+    """Everything in __all__ exists; repair and its report are the mesh module's, FORMATS what load() reads."""
+    assert all(hasattr(lines3d, name) for name in lines3d.__all__)
+    assert lines3d.repair is lines3d.mesh.repair and lines3d.RepairReport is lines3d.mesh.RepairReport
+    assert lines3d.FORMATS == ("obj", "ply", "off", "stl", "glb")
+    fixed, report = lines3d.repair((TETRA_V, TETRA_F[:, ::-1]))
+    assert isinstance(report, lines3d.RepairReport) and report.flipped_faces == 4 and report.reversed_components == 1
+    def canonical(F):  # each row rotated to start at its smallest index: equal iff same winding
+        return np.array([np.roll(f, -int(np.argmin(f))) for f in F])
+
+    assert np.array_equal(canonical(fixed.faces), canonical(TETRA_F))
+
+
 def test_errors_are_value_errors():
     for e in (lines3d.MeshError, lines3d.MeshFileError, lines3d.CameraError, lines3d.OptionError,
               lines3d.OutputError):
