@@ -198,19 +198,22 @@ def _chained(name, kind, fields, mesh, opts) -> Polylines:
 
 
 def _layer(P: Polylines, camera, depth, opts) -> Layer:
-    from .strokes import densify, split_runs
+    from .strokes import densify, project, split_runs
 
     if len(P):
-        P = densify(P, camera.project(P.points), opts["sample_step"])
-    P = Polylines(P.points, P.offsets, dict(P.attrs, depth=camera.to_view(P.points)[:, 2]), P.closed)
-    if depth is None:
-        pieces, label = P, np.ones(len(P), bool)
+        P = densify(P, project(camera, P.points)[0], opts["sample_step"])
+    pixels, z = project(camera, P.points)
+    P = Polylines(P.points, P.offsets, dict(P.attrs, depth=z, _x=pixels[:, 0], _y=pixels[:, 1]), P.closed)
+    if depth is None:  # everything counts as visible, except what lies behind the eye
+        pieces, label = split_runs(P, z > 0) if camera.perspective else (P, np.ones(len(P), bool))
+        pieces, label = pieces.select(label), np.ones(int(label.sum()), bool)
     else:
         pieces, label = split_runs(P, depth.visible(P.points))
     if len(pieces) and (opts["min_length"] > 0 or opts["min_strength"] > 0):
-        keep = pieces.lengths(camera.project(pieces.points)) >= opts["min_length"]
+        keep = pieces.lengths(np.stack([pieces.attrs["_x"], pieces.attrs["_y"]], axis=1)) >= opts["min_length"]
         if "strength" in pieces.attrs and len(pieces.points):
             peak = np.maximum.reduceat(pieces.attrs["strength"], pieces.offsets[:-1])
             keep &= peak >= opts["min_strength"]
         pieces, label = pieces.select(keep), label[keep]
+    del pieces.attrs["_x"], pieces.attrs["_y"]
     return Layer(pieces.select(label), pieces.select(~label))

@@ -22,14 +22,28 @@ class ViewFields:
         self.surface = mesh.smooth_surface(options["crease_angle"])
 
     @cached_property
+    def _frame(self):
+        """view (ns, 3), ndotv, u, w2, kr_sin2 (ns,) each, in one kernel pass."""
+        from .kernels import compiled
+
+        s, cam = self.surface, self.camera
+        n = len(s.vertices)
+        view, ndotv = np.empty((n, 3)), np.empty(n)
+        c = self.curvature
+        u, w2, kr = np.empty(n), np.empty(n), np.empty(n)
+        compiled()["_frame_fields"](s.vertices, s.normals, c.e1, c.e2, c.k1, c.k2, cam.eye, cam.forward,
+                                    cam.perspective, view, ndotv, u, w2, kr)
+        return view, ndotv, u, w2, kr
+
+    @property
     def view(self):
         """(ns, 3) unit vectors from each smooth vertex toward the eye."""
-        return self.camera.view_vectors(self.surface.vertices)
+        return self._frame[0]
 
-    @cached_property
+    @property
     def ndotv(self):
         """(ns,) n . v at the smooth vertices."""
-        return np.einsum("ij,ij->i", self.surface.normals, self.view)
+        return self._frame[1]
 
     def facing(self, faces):
         """(k,) n_f . v at the centroids of the given faces (k,) int: positive on front faces."""
@@ -43,14 +57,13 @@ class ViewFields:
         """The mesh's cached :class:`~lines3d.mesh.Curvature` of the smooth surface."""
         return self.mesh.curvature(self.options["crease_angle"], self.options["smoothing"])
 
-    @cached_property
+    @property
     def frame_view(self):
         """(u, w2): the view vector in each principal frame, u = v.e1, w2 = v.e2 (each (ns,)).
 
         u^2 + w2^2 = sin^2(theta); (u, w2) is the unnormalized tangent view direction w.
         """
-        c = self.curvature
-        return np.einsum("ij,ij->i", self.view, c.e1), np.einsum("ij,ij->i", self.view, c.e2)
+        return self._frame[2], self._frame[3]
 
     @cached_property
     def sin2(self):
@@ -58,12 +71,10 @@ class ViewFields:
         u, w2 = self.frame_view
         return u * u + w2 * w2
 
-    @cached_property
+    @property
     def kr_sin2(self):
         """(ns,) radial curvature times sin^2(theta): k1 u^2 + k2 w2^2 (same zeros and sign as kr)."""
-        u, w2 = self.frame_view
-        c = self.curvature
-        return c.k1 * u * u + c.k2 * w2 * w2
+        return self._frame[4]
 
     @cached_property
     def sc_test(self):
@@ -74,15 +85,13 @@ class ViewFields:
         den = cos(theta) sin^2(theta) gives num = C(w~, w~, w~) - 2 tau_r^2 sin^2(theta) cos(theta)
         with the unnormalized w~ = (u, w2). den > 0 on front-facing vertices.
         """
-        from .curvature import dir_derivative
+        from .kernels import compiled
 
         u, w2 = self.frame_view
         c = self.curvature
-        w = u[:, None] * c.e1 + w2[:, None] * c.e2
-        cw = dir_derivative(c.C, c.e1, c.e2, w)
-        s2 = self.sin2
-        tau2_s2 = np.divide(((c.k2 - c.k1) * u * w2) ** 2, s2, out=np.zeros_like(s2), where=s2 > 0)
-        return cw - 2.0 * tau2_s2 * self.ndotv, self.ndotv * s2
+        num, den = np.empty(len(u)), np.empty(len(u))
+        compiled()["_sc_fields"](c.k1, c.k2, c.C, u, w2, self.ndotv, num, den)
+        return num, den
 
     @cached_property
     def view_curvature(self):
@@ -102,11 +111,34 @@ class ViewFields:
         compiled()["_view_curvature"](c.k1, c.k2, c.e1, c.e2, u, w2, self.ndotv, q1, t1, stretch)
         return q1, t1, stretch
 
-    def vertex_gradient(self, f):
-        """(ns, 3) area-weighted average of the per-face gradients of a per-vertex field f (ns,)."""
+    def directional_gradient(self, f, direction, where):
+        """(ns,) grad f . direction at the smooth vertices where ``where`` (ns,) bool, 0 elsewhere.
+
+        grad f is the area-weighted mean of the per-face gradients of the linear interpolant of
+        f (ns,) over each vertex's faces; direction is (ns, 3).
+        """
         from .kernels import compiled
 
-        s = self.surface
-        out = np.empty((len(s.vertices), 3))
-        compiled()["_vertex_gradient"](s.vertices, s.faces, np.ascontiguousarray(f, dtype=np.float64), out)
+        s, k = self.surface, compiled()
+        offsets, faces = self.vertex_faces
+        where = np.ascontiguousarray(where, dtype=bool)
+        G, out = np.empty((len(s.faces), 4)), np.empty(len(s.vertices))
+        k["_face_gradients"](s.vertices, s.faces, np.ascontiguousarray(f, dtype=np.float64), where, G)
+        k["_directional_gradient"](G, np.ascontiguousarray(direction, dtype=np.float64), offsets, faces, where,
+                                   out)
         return out
+
+    @property
+    def vertex_faces(self):
+        """(offsets (ns + 1,), faces (3 m,)): the faces of smooth vertex v are
+        faces[offsets[v]:offsets[v + 1]]. View-independent, cached on the mesh."""
+        key = ("vertex_faces", float(self.options["crease_angle"]))
+        cache = self.mesh._cache
+        if key not in cache:
+            from .kernels import compiled
+
+            s = self.surface
+            offsets, faces = np.empty(len(s.vertices) + 1, np.int64), np.empty(3 * len(s.faces), np.int64)
+            compiled()["_vertex_faces"](s.faces, len(s.vertices), offsets, faces)
+            cache[key] = (offsets, faces)
+        return cache[key]

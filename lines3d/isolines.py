@@ -183,8 +183,11 @@ def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, att
         Derivative of the field along ``direction``.
     direction : (n, 3) float
         Unit tangent direction field (sign-free).
-    g, attrs, face_mask :
+    g, attrs :
         As in :func:`zero_crossings`.
+    face_mask : (m,) bool, optional
+        Faces allowed to produce segments. When given, it must already exclude the faces whose
+        test ``g`` fails at all three corners (they would keep nothing).
 
     Returns
     -------
@@ -194,17 +197,22 @@ def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, att
     from .kernels import compiled
 
     T = np.ascontiguousarray(slope[:, None] * direction)
-    keep = np.ones(len(faces), bool) if face_mask is None else face_mask.copy()
-    if g is not None:  # a face whose test fails at all three corners keeps nothing
-        keep &= candidate_faces(faces, g=g)
-    idx = np.flatnonzero(keep)
+    if face_mask is None:  # a face whose test fails at all three corners keeps nothing
+        face_mask = np.ones(len(faces), bool) if g is None else candidate_faces(faces, g=g)
+    idx = np.flatnonzero(face_mask)
     names = list(attrs)
     A = np.ascontiguousarray(np.stack([attrs[n] for n in names], 1) if names else np.zeros((len(vertices), 0)),
                              dtype=np.float64)
-    cap = 3 * len(idx)
-    pts, keys = np.empty((cap, 2, 3)), np.empty((cap, 2), np.int64)
-    face, vals = np.empty(cap, np.int64), np.empty((cap, 2, A.shape[1]))
-    n = compiled()["_extrema"](np.ascontiguousarray(vertices, dtype=np.float64), faces, face_edges, T,
-                               np.ascontiguousarray(slope, dtype=np.float64), A, idx, pts, keys, face, vals)
+    k = compiled()
+    V = np.ascontiguousarray(vertices, dtype=np.float64)
+    count = np.empty(len(idx), np.int64)
+    k["_extrema_count"](V, faces, T, idx, count)
+    start = np.zeros(len(idx) + 1, np.int64)
+    np.cumsum(count, out=start[1:])
+    n = int(start[-1])
+    pts, keys = np.empty((n, 2, 3)), np.empty((n, 2), np.int64)
+    face, vals = np.empty(n, np.int64), np.empty((n, 2, A.shape[1]))
+    k["_extrema"](V, faces, face_edges, T, np.ascontiguousarray(slope, dtype=np.float64), A, idx, start, pts,
+                  keys, face, vals)
     seg = Segments(pts[:n], keys[:n], face[:n], {name: vals[:n, :, c] for c, name in enumerate(names)})
     return seg if g is None else clip_by_test(seg, "_g")

@@ -1,30 +1,26 @@
 """Scalar per-view kernels numpy cannot vectorize well, compiled with numba on first use.
 
 Until :func:`compiled` runs, the kernels are plain Python; it replaces each module
-global by its numba compilation (disk-cached, ``cache=True``), so importing this
-module does not import numba.
+global by its numba compilation (disk-cached, see :mod:`lines3d._jit`), so importing this
+module does not import numba. Kernels over vertices or faces run in parallel (``prange``); each
+iteration writes only its own outputs, so results do not depend on the number of threads.
 """
-import threading
-
 import numpy as np
 
-_NAMES = ("_walk", "_vertex_gradient", "_extrema", "_faces_where", "_view_curvature")
-_COMPILED = False
-_LOCK = threading.Lock()
+from ._jit import compile_kernels
+
+_NAMES = ("_walk", "_extrema_edge", "_extrema_count", "_extrema", "_faces_where", "_frame_fields",
+          "_sc_fields", "_view_curvature", "_vertex_faces", "_face_gradients", "_directional_gradient",
+          "_densify_count", "_densify", "_project_points")
+_PARALLEL = ("_project_points", "_extrema_count", "_extrema", "_faces_where", "_frame_fields", "_sc_fields",
+             "_view_curvature", "_face_gradients", "_directional_gradient", "_densify_count", "_densify")
+_INLINE = ("_extrema_edge",)
+prange = range  # numba's prange once compiled
 
 
 def compiled():
     """Compile (or load from the disk cache) the kernels; returns this module's namespace."""
-    global _COMPILED
-    with _LOCK:
-        if not _COMPILED:
-            from numba import njit
-
-            g = globals()
-            for name in _NAMES:
-                g[name] = njit(cache=True)(g[name])
-            _COMPILED = True
-    return globals()
+    return compile_kernels(globals(), _NAMES, parallel=_PARALLEL, inline=_INLINE)
 
 
 def _walk(partner, s):
@@ -63,16 +59,35 @@ def _walk(partner, s):
     return order, starts[:paths + 1].copy(), closed[:paths].copy()
 
 
-def _vertex_gradient(V, F, f, out):
-    """Area-weighted mean over each vertex's faces of the face gradient of f (linear per face)."""
-    n = V.shape[0]
-    wsum = np.zeros(n)
-    for i in range(n):
-        out[i, 0] = 0.0
-        out[i, 1] = 0.0
-        out[i, 2] = 0.0
+def _vertex_faces(F, n, offsets, faces):
+    """Counting sort of corners by vertex: faces[offsets[v]:offsets[v + 1]] are the faces of vertex v.
+
+    F : (m, 3) int; n : vertex count; offsets : (n + 1,) int out; faces : (3 m,) int out.
+    """
+    for v in range(n + 1):
+        offsets[v] = 0
     for t in range(F.shape[0]):
+        for k in range(3):
+            offsets[F[t, k] + 1] += 1
+    for v in range(n):
+        offsets[v + 1] += offsets[v]
+    fill = offsets[:-1].copy()
+    for t in range(F.shape[0]):
+        for k in range(3):
+            v = F[t, k]
+            faces[fill[v]] = t
+            fill[v] += 1
+
+
+def _face_gradients(V, F, f, mark, G):
+    """G[t] = (grad f * A, A) of the linear interpolant of f on face t, A its double area, for the
+    faces with a marked corner (zeros elsewhere). G : (m, 4) out."""
+    for t in prange(F.shape[0]):
         a, b, c = F[t, 0], F[t, 1], F[t, 2]
+        for k in range(4):
+            G[t, k] = 0.0
+        if not (mark[a] or mark[b] or mark[c]):
+            continue
         ux, uy, uz = V[b, 0] - V[a, 0], V[b, 1] - V[a, 1], V[b, 2] - V[a, 2]
         vx, vy, vz = V[c, 0] - V[a, 0], V[c, 1] - V[a, 1], V[c, 2] - V[a, 2]
         nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx  # normal * 2 area
@@ -82,78 +97,103 @@ def _vertex_gradient(V, F, f, out):
         # grad f = (df_b (n x (a - c)) + df_c (n x (b - a))) / |n|^2 with df relative to a
         db, dc = f[b] - f[a], f[c] - f[a]
         px, py, pz = -vx, -vy, -vz  # a - c
-        gx = db * (ny * pz - nz * py) + dc * (ny * uz - nz * uy)
-        gy = db * (nz * px - nx * pz) + dc * (nz * ux - nx * uz)
-        gz = db * (nx * py - ny * px) + dc * (nx * uy - ny * ux)
-        w = np.sqrt(a2)
-        s = w / a2
-        for v in (a, b, c):
-            out[v, 0] += gx * s
-            out[v, 1] += gy * s
-            out[v, 2] += gz * s
-            wsum[v] += w
-    for i in range(n):
-        if wsum[i] > 0:
-            out[i, 0] /= wsum[i]
-            out[i, 1] /= wsum[i]
-            out[i, 2] /= wsum[i]
+        area = np.sqrt(a2)
+        G[t, 0] = (db * (ny * pz - nz * py) + dc * (ny * uz - nz * uy)) / area
+        G[t, 1] = (db * (nz * px - nx * pz) + dc * (nz * ux - nx * uz)) / area
+        G[t, 2] = (db * (nx * py - ny * px) + dc * (nx * uy - ny * ux)) / area
+        G[t, 3] = area
 
 
-def _extrema(V, F, FE, T, slope, A, faces, out_pts, out_keys, out_face, out_attr):
-    """Maxima crossings on the sides of ``faces`` (see isolines.extrema_crossings); returns the count.
+def _directional_gradient(G, direction, vf_offsets, vf_faces, mark, out):
+    """out[v] = (area-weighted mean over the faces of v of grad f) . direction[v] where mark[v], else 0.
 
-    A : (n, a) per-vertex attributes to interpolate. Outputs must hold 3 * len(faces) segments.
-    """
-    s = 0
-    na = A.shape[1]
-    px = np.empty((3, 3))
-    pa = np.empty((3, na))
-    hit = np.empty(3, np.bool_)
-    for t in faces:
-        count = 0
+    G : (m, 4) from :func:`_face_gradients`; vf_offsets, vf_faces: from :func:`_vertex_faces`."""
+    for v in prange(out.shape[0]):
+        out[v] = 0.0
+        if not mark[v]:
+            continue
+        sx, sy, sz, w = 0.0, 0.0, 0.0, 0.0
+        for q in range(vf_offsets[v], vf_offsets[v + 1]):
+            t = vf_faces[q]
+            sx += G[t, 0]
+            sy += G[t, 1]
+            sz += G[t, 2]
+            w += G[t, 3]
+        if w > 0.0:
+            out[v] = (sx * direction[v, 0] + sy * direction[v, 1] + sz * direction[v, 2]) / w
+
+
+def _extrema_edge(V, T, i, j):
+    """Does edge (i, j), i < j, hold a maximum of the field whose slope vectors are T? (Ohtake 2004)"""
+    d0, d1, d2 = V[j, 0] - V[i, 0], V[j, 1] - V[i, 1], V[j, 2] - V[i, 2]
+    ti = T[i, 0] * d0 + T[i, 1] * d1 + T[i, 2] * d2
+    tj = T[j, 0] * d0 + T[j, 1] * d1 + T[j, 2] * d2
+    dot = T[i, 0] * T[j, 0] + T[i, 1] * T[j, 1] + T[i, 2] * T[j, 2]
+    return dot <= 0.0 and not (ti < 0.0 and tj > 0.0)
+
+
+def _extrema_count(V, F, T, faces, count):
+    """count[q] = segments face faces[q] yields: 1 for two crossed sides, 3 for three, else 0."""
+    for q in prange(faces.shape[0]):
+        t = faces[q]
+        hits = 0
         for k in range(3):
             i, j = F[t, k], F[t, (k + 1) % 3]
             if i > j:
                 i, j = j, i
-            d0, d1, d2 = V[j, 0] - V[i, 0], V[j, 1] - V[i, 1], V[j, 2] - V[i, 2]
-            ti = T[i, 0] * d0 + T[i, 1] * d1 + T[i, 2] * d2
-            tj = T[j, 0] * d0 + T[j, 1] * d1 + T[j, 2] * d2
-            dot = T[i, 0] * T[j, 0] + T[i, 1] * T[j, 1] + T[i, 2] * T[j, 2]
-            hit[k] = dot <= 0.0 and not (ti < 0.0 and tj > 0.0)
+            hits += _extrema_edge(V, T, i, j)
+        count[q] = 1 if hits == 2 else (3 if hits == 3 else 0)
+
+
+def _extrema(V, F, FE, T, slope, A, faces, start, out_pts, out_keys, out_face, out_attr):
+    """Maxima crossings on the sides of ``faces`` (see isolines.extrema_crossings).
+
+    A : (n, a) per-vertex attributes to interpolate. Face faces[q] writes its segments from
+    start[q] on (the exclusive prefix sum of :func:`_extrema_count`).
+    """
+    na = A.shape[1]
+    for q in prange(faces.shape[0]):
+        t = faces[q]
+        s = start[q]
+        if start[q + 1] == s:
+            continue
+        px = np.empty((3, 3))
+        pa = np.empty((3, na))
+        hit = np.empty(3, np.bool_)
+        for k in range(3):
+            i, j = F[t, k], F[t, (k + 1) % 3]
+            if i > j:
+                i, j = j, i
+            hit[k] = _extrema_edge(V, T, i, j)
             if hit[k]:
-                count += 1
                 ni, nj = abs(slope[i]), abs(slope[j])
                 lam = ni / (ni + nj) if ni + nj > 0 else 0.5
-                px[k, 0] = V[i, 0] + lam * d0
-                px[k, 1] = V[i, 1] + lam * d1
-                px[k, 2] = V[i, 2] + lam * d2
+                for c in range(3):
+                    px[k, c] = V[i, c] + lam * (V[j, c] - V[i, c])
                 for c in range(na):
                     pa[k, c] = A[i, c] + lam * (A[j, c] - A[i, c])
-        if count == 2:
-            q = 0
+        if start[q + 1] - s == 1:
+            e = 0
             for k in range(3):
                 if hit[k]:
                     for c in range(3):
-                        out_pts[s, q, c] = px[k, c]
+                        out_pts[s, e, c] = px[k, c]
                     for c in range(na):
-                        out_attr[s, q, c] = pa[k, c]
-                    out_keys[s, q] = FE[t, k]
-                    q += 1
+                        out_attr[s, e, c] = pa[k, c]
+                    out_keys[s, e] = FE[t, k]
+                    e += 1
             out_face[s] = t
-            s += 1
-        elif count == 3:
+        else:
             for k in range(3):
                 for c in range(3):
-                    out_pts[s, 0, c] = px[k, c]
-                    out_pts[s, 1, c] = (px[0, c] + px[1, c] + px[2, c]) / 3.0
+                    out_pts[s + k, 0, c] = px[k, c]
+                    out_pts[s + k, 1, c] = (px[0, c] + px[1, c] + px[2, c]) / 3.0
                 for c in range(na):
-                    out_attr[s, 0, c] = pa[k, c]
-                    out_attr[s, 1, c] = (pa[0, c] + pa[1, c] + pa[2, c]) / 3.0
-                out_keys[s, 0] = FE[t, k]
-                out_keys[s, 1] = -1
-                out_face[s] = t
-                s += 1
-    return s
+                    out_attr[s + k, 0, c] = pa[k, c]
+                    out_attr[s + k, 1, c] = (pa[0, c] + pa[1, c] + pa[2, c]) / 3.0
+                out_keys[s + k, 0] = FE[t, k]
+                out_keys[s + k, 1] = -1
+                out_face[s + k] = t
 
 
 def _faces_where(F, f, g, need_all_positive, out):
@@ -164,7 +204,7 @@ def _faces_where(F, f, g, need_all_positive, out):
     - g > 0 at one corner at least (g of length 0: no test).
     """
     test = g.shape[0] > 0
-    for t in range(F.shape[0]):
+    for t in prange(F.shape[0]):
         a, b, c = F[t, 0], F[t, 1], F[t, 2]
         if need_all_positive:
             ok = f[a] > 0 and f[b] > 0 and f[c] > 0
@@ -176,13 +216,87 @@ def _faces_where(F, f, g, need_all_positive, out):
         out[t] = ok
 
 
+def _frame_fields(P, N, e1, e2, k1, k2, eye, forward, perspective, view, ndotv, u, w2, kr):
+    """Per vertex: unit view vector toward the eye, n.v, its frame coordinates u = v.e1,
+    w2 = v.e2 and kr sin^2(theta) = k1 u^2 + k2 w2^2."""
+    for i in prange(P.shape[0]):
+        if perspective:
+            x, y, z = eye[0] - P[i, 0], eye[1] - P[i, 1], eye[2] - P[i, 2]
+            r = np.sqrt(x * x + y * y + z * z)
+            if r > 0.0:
+                x, y, z = x / r, y / r, z / r
+        else:
+            x, y, z = -forward[0], -forward[1], -forward[2]
+        view[i, 0], view[i, 1], view[i, 2] = x, y, z
+        ndotv[i] = N[i, 0] * x + N[i, 1] * y + N[i, 2] * z
+        a = e1[i, 0] * x + e1[i, 1] * y + e1[i, 2] * z
+        b = e2[i, 0] * x + e2[i, 1] * y + e2[i, 2] * z
+        u[i], w2[i] = a, b
+        kr[i] = k1[i] * a * a + k2[i] * b * b
+
+
+def _sc_fields(k1, k2, C, u, w2, ndotv, num, den):
+    """num, den of tan(theta) D_w kr = num / den (see ViewFields.sc_test), per vertex."""
+    for i in prange(k1.shape[0]):
+        a, b = u[i], w2[i]
+        s2 = a * a + b * b
+        cw = ((C[i, 0] * a + 3.0 * C[i, 1] * b) * a + 3.0 * C[i, 2] * b * b) * a + C[i, 3] * (b * b * b)
+        tau = (k2[i] - k1[i]) * a * b
+        tau2_s2 = tau * tau / s2 if s2 > 0.0 else 0.0
+        num[i] = cw - 2.0 * tau2_s2 * ndotv[i]
+        den[i] = ndotv[i] * s2
+
+
+def _project_points(P, eye, rot, perspective, focal, cx, cy, px, z):
+    """Pixels px (N, 2) and view depth z (N,) of world points P (N, 3) (see Camera.project)."""
+    for i in prange(P.shape[0]):
+        x, y, d = P[i, 0] - eye[0], P[i, 1] - eye[1], P[i, 2] - eye[2]
+        vx = rot[0, 0] * x + rot[0, 1] * y + rot[0, 2] * d
+        vy = rot[1, 0] * x + rot[1, 1] * y + rot[1, 2] * d
+        vz = rot[2, 0] * x + rot[2, 1] * y + rot[2, 2] * d
+        s = focal / vz if perspective else focal
+        px[i, 0] = cx + s * vx
+        px[i, 1] = cy - s * vy
+        z[i] = vz
+
+
+def _densify_count(X, same, step, cap, pieces):
+    """pieces[i] = parts to cut segment (i, i + 1) into so each is <= step px: ceil(len / step) >= 1,
+    with len capped at cap * step (non-finite: 1); 0 where ``same[i]`` is False. X : (N, 2) pixels."""
+    for i in prange(same.shape[0]):
+        if not same[i]:
+            pieces[i] = 0
+            continue
+        dx, dy = X[i + 1, 0] - X[i, 0], X[i + 1, 1] - X[i, 1]
+        d = np.sqrt(dx * dx + dy * dy)
+        if not d < np.inf:
+            d = 0.0
+        d = min(d, cap * step)
+        pieces[i] = max(np.int64(np.ceil(d / step)), 1)
+
+
+def _densify(A, start, pieces, out):
+    """Linear samples of the columns of A (N, c): point i emits max(pieces[i], 1) rows from
+    out[start[i]], at t = j / pieces[i]; the last point emits itself."""
+    n = A.shape[0]
+    for i in prange(n):
+        s = start[i]
+        p = pieces[i] if i < n - 1 else 0
+        for c in range(A.shape[1]):
+            out[s, c] = A[i, c]
+        for j in range(1, p):
+            t = j / p
+            for c in range(A.shape[1]):
+                out[s + j, c] = A[i, c] + t * (A[i + 1, c] - A[i, c])
+
+
 def _view_curvature(k1, k2, e1, e2, u, w2, ndotv, q1, t1, stretch):
     """Judd et al. 2007 per vertex: q1 = largest singular value of Q = S P^-1, the unit surface
     direction t1 of P^-1 s1 (s1 its right singular vector) and the stretch |P^-1 s1|.
 
     In the principal frame with unit tangent view w = (wu, wv): P^-1 = I + (sec - 1) w w^T.
     """
-    for i in range(k1.shape[0]):
+    for i in prange(k1.shape[0]):
         s = np.sqrt(u[i] * u[i] + w2[i] * w2[i])
         if s > 1e-12:
             wu, wv = u[i] / s, w2[i] / s

@@ -41,23 +41,40 @@ def densify(P: Polylines, pixels, step):
     """Insert points so consecutive points are at most ``step`` pixels apart.
 
     P : Polylines; pixels : (N, 2) image positions of ``P.points``; step : float px.
-    Attributes are interpolated linearly. Returns the new Polylines.
+    Points and attributes are interpolated linearly. Returns the new Polylines.
     """
+    from .kernels import compiled
+
     n = len(P.points)
     if n < 2:
         return P
-    same = _pair_mask(P)
-    with np.errstate(invalid="ignore", over="ignore"):  # points in the eye plane project to inf
-        seg_px = np.linalg.norm(np.diff(pixels, axis=0), axis=1)
-    # a segment reaching the eye plane projects to (nearly) infinite length: cap its samples
-    seg_px = np.minimum(np.where(np.isfinite(seg_px), seg_px, 0.0), MAX_SEGMENT_SAMPLES * step)
-    pieces = np.where(same, np.maximum(np.ceil(seg_px / step), 1), 0).astype(np.int64)
-    src, nxt, t, _, count = subdivision(pieces)
-    lerp = lambda a: a[src] + (t if a.ndim == 1 else t[:, None]) * (a[nxt] - a[src])
-    new_offsets = np.append(np.cumsum(count) - count, len(src))[P.offsets]
-    new_offsets[-1] = len(src)
-    return Polylines(lerp(P.points), new_offsets.astype(np.int64), {k: lerp(v) for k, v in P.attrs.items()},
-                     P.closed.copy())
+    k = compiled()
+    pieces = np.empty(n - 1, np.int64)
+    k["_densify_count"](np.ascontiguousarray(pixels, dtype=np.float64), _pair_mask(P), float(step),
+                        float(MAX_SEGMENT_SAMPLES), pieces)
+    count = np.append(np.maximum(pieces, 1), 1)
+    start = np.zeros(n + 1, np.int64)
+    np.cumsum(count, out=start[1:])
+    names = list(P.attrs)
+    A = np.concatenate([P.points] + [P.attrs[a][:, None] for a in names], axis=1)
+    out = np.empty((int(start[-1]), A.shape[1]))
+    k["_densify"](A, start, pieces, out)
+    offsets = start[P.offsets]
+    offsets[-1] = start[-1]
+    attrs = {a: out[:, 3 + c] for c, a in enumerate(names)}
+    return Polylines(np.ascontiguousarray(out[:, :3]), offsets, attrs, P.closed.copy())
+
+
+def project(camera, points):
+    """World points (N, 3) -> (pixels (N, 2), view depth (N,)), as ``camera.project`` and
+    ``camera.to_view(points)[:, 2]``, in one parallel pass."""
+    from .kernels import compiled
+
+    p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+    px, z = np.empty((len(p), 2)), np.empty(len(p))
+    compiled()["_project_points"](p, camera.eye, camera.rotation, camera.perspective, float(camera.focal),
+                                  0.5 * camera.width, 0.5 * camera.height, px, z)
+    return px, z
 
 
 def split_runs(P: Polylines, label, min_run=2):

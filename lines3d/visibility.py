@@ -28,8 +28,6 @@ with ``cache=True`` and load from the on-disk cache in later processes.
 """
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 
 from .camera import Camera
@@ -43,30 +41,23 @@ NEAR_FRACTION = 1e-6
 UNIT_PIXELS = 1e-3
 
 # The kernels below are plain Python until _kernels() replaces each module global by its numba
-# compilation. Calls between them resolve through these globals, which keeps them cacheable (nested
-# closures would get a new cache key in every process).
-_KERNEL_NAMES = ("_project", "_canonical", "_triangle", "_rasterize", "_visible")
+# compilation (lines3d._jit). Calls between them resolve through these globals, which keeps them
+# cacheable (nested closures would get a new cache key in every process).
+_KERNEL_NAMES = ("_project", "_canonical", "_triangle", "_rasterize_range", "_rasterize", "_visible")
 _INLINE = ("_project", "_canonical", "_triangle")
-_COMPILED = False
-_LOCK = threading.Lock()
+_PARALLEL = ("_rasterize", "_visible")
+#: The faces are rasterized in this many chunks, in parallel, each into its own buffer, merged in
+#: chunk order: the result does not depend on the number of threads.
+CHUNKS = 2
+prange = range  # numba's prange once compiled
 
 
 def _kernels():
     """Compile (or load from the disk cache) the numba kernels on first use."""
-    global _COMPILED
-    with _LOCK:
-        if not _COMPILED:
-            try:
-                from numba import njit
-            except ImportError:  # pragma: no cover - numba is a dependency, but say so clearly
-                raise ImportError("lines3d.visibility needs numba: pip install numba") from None
-            g = globals()
-            for name in _KERNEL_NAMES:
-                opts = {"inline": "always"} if name in _INLINE else {}
-                # numpy's error model: x / 0 gives inf (checked with isfinite), not ZeroDivisionError
-                g[name] = njit(cache=True, error_model="numpy", **opts)(g[name])
-            _COMPILED = True
-    return _rasterize, _visible
+    from ._jit import compile_kernels
+
+    g = compile_kernels(globals(), _KERNEL_NAMES, parallel=_PARALLEL, inline=_INLINE)
+    return g["_rasterize"], g["_visible"]
 
 
 def _project(x, y, z, perspective, focal, cx, cy):
@@ -130,33 +121,13 @@ def _triangle(x0, y0, a0, x1, y1, a1, x2, y2, a2, key, grad):
             grad[i, j] = g
 
 
-def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, cy, depth, slope):
-    """Rasterize faces (m, 3) over world points (n, 3) into depth and slope (both (h, w)).
+def _rasterize_range(vs, view, faces, t0, t1, near, perspective, focal, cx, cy, key, grad):
+    """Draw faces[t0:t1] into the max-buffer key (1/z or -z) and its slope buffer grad.
 
-    ``depth`` must come filled with 0 (perspective) or -inf (orthographic) and ``slope`` with 0.
-    Returns the near plane used.
+    vs : (n, 4) screen x, screen y, key, 1 if usable as is (finite and z >= near); view : (n, 3).
     """
-    n = points.shape[0]
-    view = np.empty((n, 3))
-    near = 0.0
-    for v in range(n):
-        px, py, pz = points[v, 0] - eye[0], points[v, 1] - eye[1], points[v, 2] - eye[2]
-        for k in range(3):
-            view[v, k] = rot[k, 0] * px + rot[k, 1] * py + rot[k, 2] * pz
-        if perspective and view[v, 2] < np.inf:
-            near = max(near, view[v, 2])
-    if perspective:
-        near = near_fraction * near if near > 0.0 else np.inf  # nothing in front: draw nothing
-    key, grad = depth, slope  # the max-buffer of key = 1/z or -z, converted in place at the end
-    vs = np.empty((n, 4))  # screen x, screen y, key, 1 if usable as is (finite and z >= near)
-    for v in range(n):
-        x, y, z = view[v, 0], view[v, 1], view[v, 2]
-        vs[v, 0], vs[v, 1] = _project(x, y, z, perspective, focal, cx, cy)
-        vs[v, 2] = 1.0 / z if perspective else -z
-        finite = np.isfinite(x) and np.isfinite(y) and np.isfinite(z)
-        vs[v, 3] = 1.0 if finite and z >= near else (0.0 if finite else np.nan)
     poly = np.empty((4, 3))
-    for t in range(faces.shape[0]):
+    for t in range(t0, t1):
         a, b, c = faces[t, 0], faces[t, 1], faces[t, 2]
         inside = vs[a, 3] + vs[b, 3] + vs[c, 3]  # NaN if a vertex is not finite
         if inside == 3.0:
@@ -186,25 +157,65 @@ def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, c
         for k in range(1, m - 1):
             _triangle(poly[0, 0], poly[0, 1], poly[0, 2], poly[k, 0], poly[k, 1], poly[k, 2],
                       poly[k + 1, 0], poly[k + 1, 1], poly[k + 1, 2], key, grad)
-    height, width = key.shape
-    for i in range(height):
+
+
+def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, cy, depth, slope):
+    """Rasterize faces (m, 3) over world points (n, 3) into depth and slope (both (h, w)).
+
+    ``depth`` must come filled with 0 (perspective) or -inf (orthographic) and ``slope`` with 0.
+    The faces are drawn in CHUNKS parallel chunks, each into its own buffer; the buffers are merged
+    in chunk order, a later chunk winning only where strictly nearer, as one pass would.
+    Returns the near plane used.
+    """
+    n = points.shape[0]
+    view = np.empty((n, 3))
+    for v in prange(n):
+        px, py, pz = points[v, 0] - eye[0], points[v, 1] - eye[1], points[v, 2] - eye[2]
+        for k in range(3):
+            view[v, k] = rot[k, 0] * px + rot[k, 1] * py + rot[k, 2] * pz
+    near = 0.0
+    if perspective:
+        for v in range(n):
+            if view[v, 2] < np.inf:
+                near = max(near, view[v, 2])
+        near = near_fraction * near if near > 0.0 else np.inf  # nothing in front: draw nothing
+    vs = np.empty((n, 4))  # screen x, screen y, key, 1 if usable as is (finite and z >= near)
+    for v in prange(n):
+        x, y, z = view[v, 0], view[v, 1], view[v, 2]
+        vs[v, 0], vs[v, 1] = _project(x, y, z, perspective, focal, cx, cy)
+        vs[v, 2] = 1.0 / z if perspective else -z
+        finite = np.isfinite(x) and np.isfinite(y) and np.isfinite(z)
+        vs[v, 3] = 1.0 if finite and z >= near else (0.0 if finite else np.nan)
+    height, width = depth.shape
+    m = faces.shape[0]
+    keys = np.empty((CHUNKS, height, width))
+    grads = np.zeros((CHUNKS, height, width))
+    for c in prange(CHUNKS):
+        keys[c] = depth[0, 0]  # the empty key: 0 (perspective) or -inf (orthographic)
+        _rasterize_range(vs, view, faces, c * m // CHUNKS, (c + 1) * m // CHUNKS, near, perspective, focal, cx,
+                         cy, keys[c], grads[c])
+    for i in prange(height):
         for j in range(width):
-            a = key[i, j]
+            a, g = keys[0, i, j], grads[0, i, j]
+            for c in range(1, CHUNKS):
+                if keys[c, i, j] > a:
+                    a, g = keys[c, i, j], grads[c, i, j]
             if perspective:
                 if a > 0.0:
                     depth[i, j] = 1.0 / a
-                    slope[i, j] = grad[i, j] * depth[i, j] ** 2  # |dz| = z^2 |d(1/z)|
+                    slope[i, j] = g * depth[i, j] ** 2  # |dz| = z^2 |d(1/z)|
                 else:
                     depth[i, j] = np.inf
             else:
                 depth[i, j] = -a
+                slope[i, j] = g
     return near
 
 
 def _visible(points, eye, rot, near, perspective, focal, cx, cy, reach, out):
     """out[k] = sample k's view depth <= reach at its pixel (see DepthBuffer.visible)."""
     height, width = reach.shape
-    for k in range(points.shape[0]):
+    for k in prange(points.shape[0]):
         px, py, pz = points[k, 0] - eye[0], points[k, 1] - eye[1], points[k, 2] - eye[2]
         x = rot[0, 0] * px + rot[0, 1] * py + rot[0, 2] * pz
         y = rot[1, 0] * px + rot[1, 1] * py + rot[1, 2] * pz

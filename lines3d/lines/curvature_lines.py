@@ -60,9 +60,15 @@ def apparent_ridges(fields):
     """
     s, c = fields.surface, fields.curvature
     q1, t1, stretch = fields.view_curvature
-    dq1 = np.einsum("ij,ij->i", fields.vertex_gradient(q1), t1) * stretch
     threshold = fields.options["ar_threshold"] / c.feature_size ** 2
     q2 = q1 * q1
-    strength = np.clip(np.divide(q2 - threshold, q2, out=np.zeros_like(q2), where=q2 > threshold), 0.0, 1.0)
-    return extrema_crossings(s.vertices, s.faces, s.face_edges, dq1, t1, g=q2 - threshold,
-                             attrs={"strength": strength})
+    test = q2 - threshold
+    # only faces where the test holds at a corner can keep a segment: the derivative is needed at
+    # their vertices only
+    ok = candidate_faces(s.faces, g=test)
+    near = np.zeros(len(q1), bool)
+    near[s.faces[ok]] = True
+    dq1 = fields.directional_gradient(q1, t1, near) * stretch
+    strength = np.clip(np.divide(test, q2, out=np.zeros_like(q2), where=test > 0), 0.0, 1.0)
+    return extrema_crossings(s.vertices, s.faces, s.face_edges, dq1, t1, g=test,
+                             attrs={"strength": strength}, face_mask=ok)
