@@ -9,12 +9,12 @@ import numpy as np
 
 from ._jit import compile_kernels
 
-_NAMES = ("_walk", "_extrema_edge", "_extrema_count", "_extrema", "_faces_where", "_frame_fields",
+_NAMES = ("_walk", "_clip", "_zero_segments", "_extrema_edge", "_extrema_count", "_extrema", "_faces_where", "_frame_fields",
           "_sc_fields", "_view_curvature", "_vertex_faces", "_face_gradients", "_directional_gradient",
           "_densify_count", "_densify", "_project_points")
-_PARALLEL = ("_project_points", "_extrema_count", "_extrema", "_faces_where", "_frame_fields", "_sc_fields",
+_PARALLEL = ("_zero_segments", "_project_points", "_extrema_count", "_extrema", "_faces_where", "_frame_fields", "_sc_fields",
              "_view_curvature", "_face_gradients", "_directional_gradient", "_densify_count", "_densify")
-_INLINE = ("_extrema_edge",)
+_INLINE = ("_extrema_edge", "_clip")
 prange = range  # numba's prange once compiled
 
 
@@ -123,16 +123,16 @@ def _directional_gradient(G, direction, vf_offsets, vf_faces, mark, out):
             out[v] = (sx * direction[v, 0] + sy * direction[v, 1] + sz * direction[v, 2]) / w
 
 
-def _extrema_edge(V, T, i, j):
-    """Does edge (i, j), i < j, hold a maximum of the field whose slope vectors are T? (Ohtake 2004)"""
+def _extrema_edge(V, slope, D, i, j):
+    """Does edge (i, j), i < j, hold a maximum? The slope vectors are T = slope * D (Ohtake 2004)."""
     d0, d1, d2 = V[j, 0] - V[i, 0], V[j, 1] - V[i, 1], V[j, 2] - V[i, 2]
-    ti = T[i, 0] * d0 + T[i, 1] * d1 + T[i, 2] * d2
-    tj = T[j, 0] * d0 + T[j, 1] * d1 + T[j, 2] * d2
-    dot = T[i, 0] * T[j, 0] + T[i, 1] * T[j, 1] + T[i, 2] * T[j, 2]
+    ti = slope[i] * (D[i, 0] * d0 + D[i, 1] * d1 + D[i, 2] * d2)
+    tj = slope[j] * (D[j, 0] * d0 + D[j, 1] * d1 + D[j, 2] * d2)
+    dot = slope[i] * slope[j] * (D[i, 0] * D[j, 0] + D[i, 1] * D[j, 1] + D[i, 2] * D[j, 2])
     return dot <= 0.0 and not (ti < 0.0 and tj > 0.0)
 
 
-def _extrema_count(V, F, T, faces, count):
+def _extrema_count(V, F, slope, D, faces, count):
     """count[q] = segments face faces[q] yields: 1 for two crossed sides, 3 for three, else 0."""
     for q in prange(faces.shape[0]):
         t = faces[q]
@@ -141,14 +141,15 @@ def _extrema_count(V, F, T, faces, count):
             i, j = F[t, k], F[t, (k + 1) % 3]
             if i > j:
                 i, j = j, i
-            hits += _extrema_edge(V, T, i, j)
+            hits += _extrema_edge(V, slope, D, i, j)
         count[q] = 1 if hits == 2 else (3 if hits == 3 else 0)
 
 
-def _extrema(V, F, FE, T, slope, A, faces, start, out_pts, out_keys, out_face, out_attr):
+def _extrema(V, F, FE, slope, D, A, tests, faces, start, out_pts, out_keys, out_face, out_attr, keep):
     """Maxima crossings on the sides of ``faces`` (see isolines.extrema_crossings).
 
-    A : (n, a) per-vertex attributes to interpolate. Face faces[q] writes its segments from
+    A : (n, a) per-vertex attributes to interpolate, its last ``tests`` columns the tests that cut
+    the segments (:func:`_clip`; keep says what is left). Face faces[q] writes its segments from
     start[q] on (the exclusive prefix sum of :func:`_extrema_count`).
     """
     na = A.shape[1]
@@ -164,7 +165,7 @@ def _extrema(V, F, FE, T, slope, A, faces, start, out_pts, out_keys, out_face, o
             i, j = F[t, k], F[t, (k + 1) % 3]
             if i > j:
                 i, j = j, i
-            hit[k] = _extrema_edge(V, T, i, j)
+            hit[k] = _extrema_edge(V, slope, D, i, j)
             if hit[k]:
                 ni, nj = abs(slope[i]), abs(slope[j])
                 lam = ni / (ni + nj) if ni + nj > 0 else 0.5
@@ -183,6 +184,7 @@ def _extrema(V, F, FE, T, slope, A, faces, start, out_pts, out_keys, out_face, o
                     out_keys[s, e] = FE[t, k]
                     e += 1
             out_face[s] = t
+            keep[s] = _clip(out_pts, out_attr, out_keys, s, tests)
         else:
             for k in range(3):
                 for c in range(3):
@@ -194,26 +196,89 @@ def _extrema(V, F, FE, T, slope, A, faces, start, out_pts, out_keys, out_face, o
                 out_keys[s + k, 0] = FE[t, k]
                 out_keys[s + k, 1] = -1
                 out_face[s + k] = t
+                keep[s + k] = _clip(out_pts, out_attr, out_keys, s + k, tests)
 
 
-def _faces_where(F, f, g, need_all_positive, out):
+def _faces_where(F, f, G, need_all_positive, out):
     """Candidate faces, in one pass: out[t] is True where
 
-    - f changes sign over face t (f >= 0 counts as positive), or, with
-      ``need_all_positive``, f > 0 at all three corners; and
-    - g > 0 at one corner at least (g of length 0: no test).
+    - f changes sign over face t (f >= 0 counts as positive), or, with ``need_all_positive``,
+      f > 0 at all three corners (f of length 0: no condition); and
+    - every test column of G (n, k) is > 0 at one corner at least.
     """
-    test = g.shape[0] > 0
+    has_f = f.shape[0] > 0
     for t in prange(F.shape[0]):
         a, b, c = F[t, 0], F[t, 1], F[t, 2]
-        if need_all_positive:
-            ok = f[a] > 0 and f[b] > 0 and f[c] > 0
-        else:
-            pa, pb, pc = f[a] >= 0, f[b] >= 0, f[c] >= 0
-            ok = not (pa == pb and pb == pc)
-        if ok and test:
-            ok = g[a] > 0 or g[b] > 0 or g[c] > 0
+        ok = True
+        if has_f:
+            if need_all_positive:
+                ok = f[a] > 0 and f[b] > 0 and f[c] > 0
+            else:
+                pa, pb, pc = f[a] >= 0, f[b] >= 0, f[c] >= 0
+                ok = not (pa == pb and pb == pc)
+        for j in range(G.shape[1]):
+            if not ok:
+                break
+            ok = G[a, j] > 0 or G[b, j] > 0 or G[c, j] > 0
         out[t] = ok
+
+
+def _clip(pts, vals, keys, s, tests):
+    """Cut segment s to where its last ``tests`` attribute columns (linear along it) are all > 0.
+
+    A cut end is moved to the zero crossing, its attributes interpolated and its key set to -1.
+    Returns False when nothing is left.
+    """
+    na = vals.shape[2]
+    lo, hi = 0.0, 1.0
+    for j in range(na - tests, na):
+        g0, g1 = vals[s, 0, j], vals[s, 1, j]
+        if g0 > 0 and g1 > 0:
+            continue
+        if not (g0 > 0 or g1 > 0):
+            return False
+        x = g0 / (g0 - g1)
+        if g0 > 0:
+            hi = min(hi, x)
+        else:
+            lo = max(lo, x)
+    if not lo < hi:
+        return False
+    if lo > 0.0 or hi < 1.0:
+        for c in range(3):
+            p0, p1 = pts[s, 0, c], pts[s, 1, c]
+            pts[s, 0, c], pts[s, 1, c] = p0 + lo * (p1 - p0), p0 + hi * (p1 - p0)
+        for c in range(na):
+            v0, v1 = vals[s, 0, c], vals[s, 1, c]
+            vals[s, 0, c], vals[s, 1, c] = v0 + lo * (v1 - v0), v0 + hi * (v1 - v0)
+        if lo > 0.0:
+            keys[s, 0] = -1
+        if hi < 1.0:
+            keys[s, 1] = -1
+    return True
+
+
+def _zero_segments(V, F, FE, f, A, tests, faces, pts, keys, vals, keep):
+    """The zero-set segment of f in each face faces[q] (f changes sign there), endpoints computed
+    from the lower to the higher vertex index of their edge (so both faces of an edge agree
+    bitwise), attributes A (n, a) interpolated, then cut by the last ``tests`` columns of A
+    (see :func:`_clip`). keep[q] says whether anything is left."""
+    for q in prange(faces.shape[0]):
+        t = faces[q]
+        code = (f[F[t, 0]] >= 0) + 2 * (f[F[t, 1]] >= 0) + 4 * (f[F[t, 2]] >= 0)
+        odd = 0 if (code == 1 or code == 6) else (1 if (code == 2 or code == 5) else 2)
+        for e in range(2):
+            side = odd if e == 0 else (odd + 2) % 3  # sides (odd, odd + 1) and (odd + 2, odd)
+            i, j = F[t, side], F[t, (side + 1) % 3]
+            if i > j:
+                i, j = j, i
+            lam = f[i] / (f[i] - f[j])
+            for c in range(3):
+                pts[q, e, c] = V[i, c] + lam * (V[j, c] - V[i, c])
+            for c in range(A.shape[1]):
+                vals[q, e, c] = A[i, c] + lam * (A[j, c] - A[i, c])
+            keys[q, e] = FE[t, side]
+        keep[q] = _clip(pts, vals, keys, q, tests)
 
 
 def _frame_fields(P, N, e1, e2, k1, k2, eye, forward, perspective, view, ndotv, u, w2, kr):

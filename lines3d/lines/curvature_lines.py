@@ -5,12 +5,7 @@ Thresholds are dimensionless numbers times powers of the mesh's feature size fs
 """
 import numpy as np
 
-from ..isolines import candidate_faces, clip_by_test, extrema_crossings, zero_crossings
-
-
-def _front_faces(fields):
-    """(m,) faces with at least one front-facing vertex (n.v > 0)."""
-    return candidate_faces(fields.surface.faces, g=fields.ndotv)
+from ..isolines import candidate_faces, extrema_crossings, zero_crossings
 
 
 def suggestive_contours(fields):
@@ -26,9 +21,9 @@ def suggestive_contours(fields):
     total = num + den * 0.03 / fs2
     fade = np.divide(num, total, out=np.zeros_like(num), where=(num > 0) & (total > 0))
     strength = np.clip(fade, 0.0, 1.0)
-    seg = zero_crossings(s.vertices, s.faces, s.face_edges, fields.kr_sin2, g=test,
-                         attrs={"strength": strength, "ndotv": fields.ndotv}, face_mask=_front_faces(fields))
-    return clip_by_test(seg, "ndotv")  # front-facing parts only
+    # the test, and front-facing parts only (n.v > 0)
+    return zero_crossings(s.vertices, s.faces, s.face_edges, fields.kr_sin2, g=(test, fields.ndotv),
+                          attrs={"strength": strength})
 
 
 def _ridges(fields, sign):
