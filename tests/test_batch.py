@@ -214,6 +214,37 @@ def test_byte_identical_across_processes_and_thread_counts(runs):
     assert a.count(b"<polyline") + a.count(b"<polygon") > 20, "a drawing with something in it"
 
 
+_DRAW_HASH = """
+import hashlib, sys, lines3d
+mesh = lines3d.load(sys.argv[1])
+camera = lines3d.Camera.fit(mesh, direction=(0.45, 0.35, 1.0), width=400, height=300)
+d = lines3d.extract(mesh, camera, lines=list(lines3d.kinds()), visibility=True)
+svg = d.svg(hidden=True).encode()
+print(hashlib.sha256(svg).hexdigest(), svg.count(b"<polyline") + svg.count(b"<polygon"))
+"""
+
+
+@pytest.mark.skipif(not os.environ.get("LINES3D_LONG"), reason="about 12 s of CPU per process: set LINES3D_LONG=1")
+@pytest.mark.parametrize("name", ["fandisk.obj", "igea.ply"])
+def test_real_mesh_byte_identical_with_1_and_2_threads(name):
+    """Real meshes (fandisk: CAD creases, so the sector split and every kind are exercised; the
+    268k-face igea scan), all seven kinds with hidden lines through the API: the same SVG bytes
+    from one thread, two threads, and two threads again in another process. (The default run
+    checks the same on a small damaged torus through the CLI, above.)"""
+    from conftest import shared_mesh
+
+    path = shared_mesh(name)
+    argv = [sys.executable, "-c", _DRAW_HASH, path]
+    envs = [_env(NUMBA_NUM_THREADS=t, OMP_NUM_THREADS=t) for t in ("1", "2", "2")]
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        results = list(pool.map(lambda env: _run(argv, cwd=os.path.dirname(path), env=env), envs))
+    for r in results:
+        assert r.returncode == 0, r.stderr[-500:]
+    out = [r.stdout.split() for r in results]
+    assert out[0] == out[1] == out[2], out
+    assert int(out[0][1]) > 50, "a drawing with many strokes in it"
+
+
 @pytest.fixture(scope="module")
 def read_only():
     prefix = _unshare_ro()

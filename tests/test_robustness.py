@@ -477,6 +477,10 @@ def test_several_components_and_a_single_triangle(sphere):
     b = d.lines("boundaries")
     assert len(b) == 1 and b.closed[0]
     assert d.polylines("contours") == [] and d.polylines("creases") == []
+    (loop,) = d.polylines("boundaries")  # the triangle's three edges, no more, no less
+    assert abs(_length([loop]) - (2 + np.sqrt(2))) < 1e-9 and np.allclose(loop[:, 2], 0)
+    assert np.all((loop[:, 0] > -1e-12) & (loop[:, 1] > -1e-12) & (loop[:, 0] + loop[:, 1] < 1 + 1e-12))
+    assert np.all(np.min(np.abs([loop[:, 0], loop[:, 1], loop[:, 0] + loop[:, 1] - 1]), axis=0) < 1e-12)
 
 
 def test_camera_inside_a_closed_mesh(sphere):
@@ -489,6 +493,39 @@ def test_camera_inside_a_closed_mesh(sphere):
         d, svg = strict_extract(room, cam(eye=(0.1, 0.2, 0.3), target=(1, 0.3, 0.2)), lines=["creases", "contours"],
                                 visibility=vis)
         assert len(d.polylines("creases")) >= 4 and "<polyline" in svg
+
+
+@pytest.mark.parametrize("fov", [30.0, 100.0])
+def test_inside_a_room_every_wall_edge_in_front_of_the_eye_is_visible(fov):
+    """In a convex room nothing hides anything: the creases are the cube's 12 edges whole; the
+    visible ones are the parts in front of the eye plane (closed-form lengths), the hidden ones the
+    parts behind it. Where an edge crosses the eye plane it projects to infinity, so the split there
+    is only as fine as the samples (measured 1e-4 of the length), far outside the image: inside the
+    image nothing is hidden."""
+    eye, target = np.array([0.1, 0.2, 0.3]), np.array([1.0, 0.3, 0.2])
+    camera = lines3d.Camera(eye, target, fov=fov, width=W, height=H)
+    d, _ = strict_extract(meshes.cube(2.0, 4), camera, lines=["creases", "contours"])
+    assert d.polylines("contours") == [] and d.polylines("contours", hidden=True) == []
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    edges = [(i, j) for i in range(8) for j in range(i + 1, 8) if np.abs(corners[i] - corners[j]).sum() == 2]
+    front = 0.0
+    for i, j in edges:  # depth is linear along an edge: the share in front of the eye is exact
+        zi, zj = (corners[[i, j]] - eye) @ forward
+        t = np.clip(zi / (zi - zj), 0, 1) if zi != zj else float(zi > 0)
+        front += 2 * (t if zi > 0 else 1 - t)
+    vis, hid = d.polylines("creases"), d.polylines("creases", hidden=True)
+    assert len(vis) == len(hid) == 8  # 4 far-wall edges + 4 receding ones in front, 8 pieces behind
+    assert abs(_length(vis) + _length(hid) - 24.0) < 1e-9, "the 12 edges, each drawn once"
+    assert abs(_length(vis) - front) < 3e-4 * front, (_length(vis), front)
+    for P, hidden in ((vis, False), (hid, True)):
+        pts = np.vstack(P)
+        assert np.all((np.abs(np.abs(pts) - 1) < 1e-9).sum(axis=1) >= 2), "every point on a cube edge"
+        z = (pts - eye) @ forward
+        assert np.all(z < 1e-3) if hidden else np.all(z > 0)
+    h = np.vstack(hid)
+    px = camera.project(h[(h - eye) @ forward > 0])
+    assert not np.any((px[:, 0] >= 0) & (px[:, 0] <= W) & (px[:, 1] >= 0) & (px[:, 1] <= H)), "hidden in the image"
 
 
 @pytest.mark.parametrize("scale,shift", [(1e-6, 0.0), (1e6, 0.0), (1e-2, 1e5)])
@@ -505,6 +542,42 @@ def test_scale_and_position_do_not_matter(sphere, scale, shift):
     a, b = d.pixels("contours"), base.pixels("contours")
     assert len(a) == len(b) == 1
     assert cKDTree(b[0]).query(a[0])[0].max() < 1e-3
+
+
+def _length(polylines):
+    return sum(float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) for p in polylines)
+
+
+@pytest.fixture(scope="module")
+def torus_view():
+    """A jittered torus seen from low down, so its contour is part visible, part hidden: the
+    hidden/visible split tests the depth buffer. Returns (V, F, draw) with draw(V) -> Drawing."""
+    V, F = meshes.torus(nu=120, nv=48)
+    V, _ = meshes.perturb(V, F, jitter=0.02, seed=3)
+
+    def draw(U):
+        camera = lines3d.Camera.fit((U, F), direction=(1, 0.2, 0.35), width=W, height=H)
+        return strict_extract((U, F), camera, lines=["contours"])[0]
+
+    return V, F, draw
+
+
+@pytest.mark.parametrize("scale,shift", [(1.0, 1e5), (1e-2, 1e5), (1e-3, 1e5), (1.0, 1e6), (1e-6, 0.0), (1e6, 0.0)])
+def test_hidden_lines_do_not_depend_on_scale_or_position(torus_view, scale, shift):
+    """Far from the origin (a torus 2.8 across at 1e5, or 2.8e-3 across: 1e-8 of its coordinates)
+    the depth buffer still splits the contour where it does at the origin: the same visible and
+    hidden pieces, to 1e-3 px (measured: 3e-5 px at the 1e-3 scale, 2e-7 px at 1e5)."""
+    from scipy.spatial import cKDTree
+
+    V, F, draw = torus_view
+    base, moved = draw(V), draw(V * scale + shift)
+    for hidden in (False, True):
+        a, b = moved.pixels("contours", hidden), base.pixels("contours", hidden)
+        assert len(a) == len(b) and len(b) >= 1, (hidden, len(a), len(b))
+        assert abs(_length(a) - _length(b)) < 1e-3, hidden
+        A, B = np.vstack(a), np.vstack(b)
+        assert max(cKDTree(B).query(A)[0].max(), cKDTree(A).query(B)[0].max()) < 1e-3, hidden
+    assert _length(base.pixels("contours", True)) > 0.1 * _length(base.pixels("contours")), "a real split"
 
 
 @pytest.mark.parametrize("scale", [1e-40, 1e40])
@@ -548,10 +621,12 @@ def test_svg_clips_lines_behind_the_eye_and_far_outside():
                     [-5, 0, -1], [5, 0, -1]])
     P = Polylines(pts, np.array([0, 3, 7, 9, 11]), {"strength": np.ones(len(pts))}, np.array([0, 1, 0, 0], bool))
     d = Drawing(c, {"contours": Layer(P, Polylines.empty(["strength"]))}, True, {})
-    root = ET.fromstring(d.svg())
+    raw = dict(dedupe_tolerance=None, merge_tolerance=None, min_length=0, simplify_tolerance=None,
+               order_strokes=False)  # the clipped polylines as they are (no plotter processing)
+    root = ET.fromstring(d.svg(**raw))
     els = [(e.tag[len(SVG):], e.get("points")) for e in root.iter() if e.tag in (SVG + "polyline", SVG + "polygon")]
-    assert els == [("polyline", "118.66,50.0 400.0,50.0"), ("polygon", "93.78,56.22 106.22,56.22 106.22,43.78"),
-                   ("polyline", "-200.0,50.0 400.0,50.0")]
+    assert els == [("polyline", "118.66,50 400,50"), ("polygon", "93.78,56.22 106.22,56.22 106.22,43.78"),
+                   ("polyline", "-200,50 400,50")]
 
 
 # --- SVG escaping ------------------------------------------------------------------------------------
