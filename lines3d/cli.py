@@ -2,11 +2,16 @@
 
 Only parses options and calls the API.
 
-- ``lines3d draw a.obj -o a.svg`` draws one mesh to one file.
+- ``lines3d draw a.obj -o a.svg`` draws one mesh to one file; the extension picks the format:
+  ``.svg`` (plotter-ready, styled, on a page), ``.png`` (a preview of the same drawing) or ``.json``
+  (the strokes in pixels and world coordinates, :mod:`lines3d.jsonio`).
 - ``lines3d draw a.obj b.ply c.stl -o OUTDIR/`` draws each mesh to ``OUTDIR/<name>.svg`` (``a.svg``,
-  ``b.svg``, ...; when two inputs share a name, those keep their extension: ``a.obj.svg``,
-  ``a.ply.svg``). ``-o`` names a directory when it ends with ``/`` or already is one; it must
-  exist. With several meshes it must be a directory.
+  ``b.svg``, ...; ``--format png|json`` for the others; when two inputs share a name, those keep their
+  extension: ``a.obj.svg``, ``a.ply.svg``). ``-o`` names a directory when it ends with ``/`` or already
+  is one; it must exist. With several meshes it must be a directory.
+- The file records the command (input and output paths reduced to names, ``-o`` left out, so the
+  bytes do not depend on where the file was written), every option and the lines3d version.
+- A progress bar (tqdm) shows on stderr when it is a terminal (``--no-progress``: never).
 - Bad input exits with status 2 and one line on stderr (``lines3d: error: ...``); nothing is
   written for an input that fails, and an existing output file is left untouched.
 - Options are checked once, before any mesh is read. A batch stops at the first mesh that fails,
@@ -55,19 +60,26 @@ def _size(text):
 
 
 def build_parser():
-    from .drawing import OPTIONS, kinds
+    from .drawing import OPTIONS, OUTPUT_FORMATS, kinds
     from .examples import NAMES
+    from .plot import PRIORITY
+    from .style import FITS, PAGE_SIZES, PRESETS
 
     p = _Parser(prog="lines3d", description="Line drawings of triangle meshes.")
     sub = p.add_subparsers(dest="command", required=True)
-    d = sub.add_parser("draw", help="draw meshes to SVG", description="Draw meshes to SVG line drawings.",
+    d = sub.add_parser("draw", help="draw meshes to SVG, PNG or JSON",
+                       description="Draw meshes to plotter-ready line drawings: SVG (styled, on a page), a PNG "
+                                   "preview of it, or JSON strokes (pixels and world coordinates).",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     d.error = p.error
+    d.set_defaults(_draw_parser=d)
     d.add_argument("meshes", nargs="*", metavar="MESH",
                    help="mesh files (.obj, .ply, .off, .stl, .glb); several need -o DIR/")
     d.add_argument("--example", choices=NAMES, help="draw a built-in procedural mesh instead of a file")
     d.add_argument("-o", "--output", required=True,
-                   help="output .svg file, or a directory (ending in /) for one NAME.svg per mesh")
+                   help="output .svg, .png or .json file (the extension picks the format), or a directory "
+                        "(ending in /) for one NAME.<format> per mesh")
+    d.add_argument("--format", choices=OUTPUT_FORMATS, default="svg", help="format of the files written to -o DIR/")
     d.add_argument("-k", "--keep-going", action="store_true",
                    help="with several meshes, draw all that can be drawn; exit 2 if any failed")
     d.add_argument("-v", "--verbose", action="store_true", help="report mesh repairs and files written")
@@ -83,8 +95,36 @@ def build_parser():
     d.add_argument("--size", type=_size, default=(800, 600), help="image size WxH in pixels")
     for name, (default, text) in OPTIONS.items():
         d.add_argument("--" + name.replace("_", "-"), type=float, default=default, help=text)
-    d.add_argument("--hidden", action="store_true", help="also draw hidden lines, dashed, in their own layers")
+    d.add_argument("--hidden", action="store_true", default=None,
+                   help="also draw hidden lines, dashed and light, in their own layers; unset: as the style says")
     d.add_argument("--no-visibility", action="store_true", help="draw every line as visible")
+    g = d.add_argument_group("style and page")
+    g.add_argument("--style", default="default",
+                   help="preset (" + ", ".join(PRESETS) + ") or a .toml/.json style file")
+    g.add_argument("--page", default="image",
+                   help="page size: image (the image's own size at 96 px per inch), " + ", ".join(PAGE_SIZES)
+                        + ", or WxH with a unit of mm, cm, in or px (e.g. 300x200mm)")
+    g.add_argument("--orientation", choices=("portrait", "landscape"),
+                   help="turn the page; unset: as named (portrait)")
+    g.add_argument("--margin", default="10mm", help="page margin (px or with a unit) around the fitted drawing")
+    g.add_argument("--fit", choices=FITS, default="contain",
+                   help="contain: scale the drawing to fill the page inside the margins and centre it; "
+                        "center: centre it at scale 1; none: image px are page px")
+    g.add_argument("--title", help="document title; unset: 'lines3d drawing of NAME'")
+    g.add_argument("--png-scale", type=float, default=1.0, help="PNG pixels per page px (96 per inch)")
+    s = d.add_argument_group("strokes (plotter-ready processing, in image px; --min-length also applies after "
+                             "merging)")
+    s.add_argument("--dedupe-tolerance", type=float, default=1.0,
+                   help="keep a line drawn by several kinds once, by the first of " + ",".join(PRIORITY)
+                        + ", where they are this close (0: off)")
+    s.add_argument("--merge-tolerance", type=float, default=0.5,
+                   help="join strokes of a kind whose ends are this close")
+    s.add_argument("--merge-kinds", action="store_true",
+                   help="one layer: join strokes across kinds too")
+    s.add_argument("--simplify", type=float, default=0.1, help="Douglas-Peucker tolerance (0: off)")
+    s.add_argument("--no-order", action="store_true",
+                   help="keep the extraction order instead of ordering strokes to cut pen-up travel")
+    d.add_argument("--no-progress", action="store_true", help="no progress bar (it shows only on a terminal)")
     sub.add_parser("kinds", help="list the line kinds")
     return p
 
@@ -125,13 +165,70 @@ def _check_args(args):
     if args.eye is not None and args.target is not None:  # a view that no mesh can fix
         Camera(args.eye, args.target, args.up, fov=args.fov if not args.ortho else 30.0, width=args.size[0],
                height=args.size[1], projection="perspective")
+    _output_options(args)
     out = args.output
     to_dir = out.endswith(("/", os.sep)) or os.path.isdir(out) or len(args.meshes) > 1
     if len(args.meshes) > 1 and not (out.endswith(("/", os.sep)) or os.path.isdir(out)):
         raise OptionError(f"with {len(args.meshes)} meshes, -o must be a directory (end it with /), got {out!r}")
-    if not to_dir and os.path.splitext(out)[1].lower() != ".svg":
-        raise OptionError(f"output must be an .svg file or a directory ending in /, got {out!r}")
+    if not to_dir:
+        from .drawing import OUTPUT_FORMATS
+
+        ext = os.path.splitext(out)[1].lower().lstrip(".")
+        if ext not in OUTPUT_FORMATS:
+            raise OptionError(f"output must be a {', '.join('.' + f for f in OUTPUT_FORMATS)} file or a directory ending "
+                              f"in /, got {out!r}")
+        args.format = ext
     return to_dir
+
+
+def _output_options(args):
+    """Check the style, page and stroke options; keep the parsed style and page on ``args``."""
+    from .errors import OptionError
+    from .plot import _tolerance
+    from .style import get_page, get_style
+
+    args.style_obj = get_style(args.style)
+    args.page_obj = None if args.page.strip().lower() == "image" else \
+        get_page(args.page, args.orientation, args.margin, args.fit)
+    for name in ("dedupe_tolerance", "merge_tolerance", "simplify"):
+        _tolerance(getattr(args, name), "--" + name.replace("_", "-"), allow_none=False)
+    if not 0 < args.png_scale <= 16:
+        raise OptionError(f"--png-scale must be in (0, 16], got {args.png_scale!r}")
+
+
+def _process_options(args) -> dict:
+    """:func:`lines3d.plot.process` keywords from the command line (0 turns a step off)."""
+    return {"dedupe_tolerance": args.dedupe_tolerance or None, "merge_tolerance": args.merge_tolerance,
+            "merge_kinds": bool(args.merge_kinds), "min_length": args.min_length,
+            "simplify_tolerance": args.simplify or None, "order_strokes": not args.no_order}
+
+
+#: Options left out of the recorded command: where files go, and how the run reports.
+_NOT_RECORDED = {"meshes", "example", "output", "keep_going", "verbose", "no_progress", "help", "_draw_parser",
+                 "style_obj", "page_obj", "command"}
+
+
+def _command(args, label, path) -> list:
+    """The command that draws this one file: the input reduced to its name, then every option that
+    differs from its default, in --help order (``-o`` and the reporting options are left out)."""
+    cmd = ["lines3d", "draw", "--example", label] if path is None else ["lines3d", "draw", os.path.basename(path)]
+    for action in args._draw_parser._actions:
+        dest = action.dest
+        if dest in _NOT_RECORDED or not action.option_strings:
+            continue
+        value, default = getattr(args, dest, None), action.default
+        if dest == "lines":
+            value, default = ",".join(value), ",".join(s for s in default.split(",") if s)
+        if value == default or value is None:
+            continue
+        flag = max(action.option_strings, key=len)
+        if action.nargs == 0:
+            cmd.append(flag)
+        elif isinstance(value, tuple):
+            cmd += [flag, ("x" if dest == "size" else ",").join(f"{v:g}" for v in value)]
+        else:
+            cmd += [flag, f"{value:g}" if isinstance(value, float) else str(value)]
+    return cmd
 
 
 def _option_names():
@@ -150,28 +247,92 @@ def _outputs(args, to_dir):
         src = args.example or args.meshes[0]
         return [(src, None if args.example else args.meshes[0], args.output)]
     check_directory(args.output)
+    ext = "." + args.format
     if args.example:
-        return [(args.example, None, os.path.join(args.output, args.example + ".svg"))]
+        return [(args.example, None, os.path.join(args.output, args.example + ext))]
     stems = [os.path.splitext(os.path.basename(os.path.normpath(p)))[0] for p in args.meshes]
     names = [os.path.basename(os.path.normpath(p)) for p in args.meshes]
     picked = [s if stems.count(s) == 1 else n for s, n in zip(stems, names)]
     seen = {}
     for path, name in zip(args.meshes, picked):
         if name in seen:
-            raise OptionError(f"inputs {seen[name]} and {path} would both write {name}.svg in {args.output}")
+            raise OptionError(f"inputs {seen[name]} and {path} would both write {name}{ext} in {args.output}")
         seen[name] = path
-    return [(p, p, os.path.join(args.output, name + ".svg")) for p, name in zip(args.meshes, picked)]
+    return [(p, p, os.path.join(args.output, name + ext)) for p, name in zip(args.meshes, picked)]
 
 
-def _draw_one(args, label, path, output):
+def _draw_one(args, label, path, output, progress):
     import lines3d
 
+    progress.stage(f"{os.path.basename(label)}: loading")
     mesh = lines3d.examples.mesh(label) if path is None else lines3d.load(path)
     cam = _camera(args, mesh)
     options = {name: getattr(args, name) for name in _option_names()}
+    progress.stage(f"{os.path.basename(label)}: drawing")
     drawing = lines3d.extract(mesh, cam, lines=args.lines, visibility=not args.no_visibility, **options)
-    drawing.to_svg(output, hidden=args.hidden, title=f"lines3d drawing of {os.path.basename(label)}")
+    progress.stage(f"{os.path.basename(label)}: writing")
+    proc = _process_options(args)
+    out = dict(hidden=args.hidden, style=args.style_obj, **proc)
+    if args.format != "json":
+        out["page"] = args.page_obj  # JSON keeps image pixels: the page is the SVG's and PNG's
+    if args.format == "png":
+        out["scale"] = args.png_scale
+    else:
+        title = args.title if args.title is not None else f"lines3d drawing of {os.path.basename(label)}"
+        meta = drawing.metadata(title, args.style_obj, None if args.page_obj is None else args.page,
+                                hidden=args.hidden, **proc)
+        if args.page_obj is not None:
+            meta["options"].update({k: v for k, v in (("orientation", args.orientation), ("margin", args.margin),
+                                                      ("fit", args.fit)) if v is not None})
+        meta["command"] = _command(args, label, path)
+        out["metadata"] = meta
+    drawing.save(output, args.format, **out)
+    progress.done()
     logging.getLogger("lines3d").info("wrote %s", output)
+
+
+class _Progress:
+    """A tqdm bar over the stages of every mesh (load, draw, write) on a terminal; silent otherwise."""
+
+    STAGES = 3
+
+    def __init__(self, jobs, enabled):
+        self.bar = None
+        if enabled and jobs:
+            try:
+                from tqdm import tqdm
+            except ImportError:
+                return
+            self.bar = tqdm(total=self.STAGES * jobs, unit="step", file=sys.stderr, leave=False,
+                            bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}]")
+            self._pending = 0
+
+    def stage(self, text):
+        if self.bar is not None:
+            self.bar.update(self._pending)
+            self._pending = 1
+            self.bar.set_description_str(text)
+
+    def done(self):
+        if self.bar is not None:
+            self.bar.update(self._pending)
+            self._pending = 0
+
+    def skip_to(self, job):
+        if self.bar is not None:
+            self.bar.n = self.STAGES * job
+            self._pending = 0
+            self.bar.refresh()
+
+    def write(self, text):
+        if self.bar is not None:
+            self.bar.write(text, file=sys.stderr)
+        else:
+            print(text, file=sys.stderr)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
 
 
 def _one_line(exc):
@@ -181,14 +342,23 @@ def _one_line(exc):
 
 def draw(args):
     """Run ``draw``; returns the exit status."""
-    from .errors import Lines3dError
-
     to_dir = _check_args(args)
     jobs = _outputs(args, to_dir)
+    progress = _Progress(len(jobs), not args.no_progress and sys.stderr.isatty())
+    try:
+        return _draw_all(args, jobs, progress)
+    finally:
+        progress.close()
+
+
+def _draw_all(args, jobs, progress):
+    from .errors import Lines3dError
+
     status = 0
-    for label, path, output in jobs:
+    for i, (label, path, output) in enumerate(jobs):
+        progress.skip_to(i)
         try:
-            _draw_one(args, label, path, output)
+            _draw_one(args, label, path, output, progress)
             continue
         except Lines3dError as exc:
             msg, code = _one_line(exc), 2
@@ -202,7 +372,7 @@ def draw(args):
             code = 1
         if len(jobs) > 1 and path is not None and path not in msg:
             msg = f"{path}: {msg}"
-        print(f"lines3d: error: {msg}", file=sys.stderr)
+        progress.write(f"lines3d: error: {msg}")
         status = 1 if 1 in (status, code) else 2
         if not args.keep_going:
             return status

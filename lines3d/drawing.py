@@ -25,6 +25,8 @@ OPTIONS = {
     "sample_step": (2.0, "spacing of the visibility samples along the lines, pixels"),
 }
 DEFAULTS = {name: default for name, (default, _) in OPTIONS.items()}
+#: Output formats of :meth:`Drawing.save`, by file extension.
+OUTPUT_FORMATS = ("svg", "png", "json")
 
 
 def _kinds():
@@ -117,19 +119,115 @@ class Drawing:
         P = self.lines(kind, hidden)
         return P.split(self.camera.project(P.points))
 
-    def svg(self, hidden=False, **style) -> str:
-        """The drawing as an SVG document (str); see :func:`lines3d.svg.to_svg`."""
-        from .svg import render
+    # --- output: plotter-ready strokes (lines3d.plot), styled and placed on a page (lines3d.style) ---
 
-        return render(self, hidden=hidden, **style)
+    def _process(self, options):
+        """:func:`lines3d.plot.process` keywords, with this drawing's ``min_length`` as the default."""
+        opts = dict(options)
+        opts.setdefault("min_length", self.options.get("min_length", DEFAULTS["min_length"]))
+        return opts
 
-    def to_svg(self, path, hidden=False, **style):
-        """Write the SVG to ``path`` atomically (temporary file, then rename)."""
+    def strokes(self, hidden=None, kinds=None, style=None, **process_options):
+        """The plotter-ready :class:`~lines3d.plot.Strokes` (image px) every writer draws: clipped
+        to the view, de-duplicated across kinds, merged, short ones dropped, simplified and ordered
+        (see :func:`lines3d.style.plot_strokes`; ``process_options`` are :func:`lines3d.plot.process`'s)."""
+        from .style import plot_strokes
+
+        return plot_strokes(self, style, hidden, kinds, **self._process(process_options))[1]
+
+    def layout(self, hidden=None, *, style=None, page=None, kinds=None, **process_options):
+        """The strokes styled and placed on ``page``: a :class:`lines3d.style.Layout`."""
+        from .style import plot_layout
+
+        return plot_layout(self, style, page, hidden, kinds, **self._process(process_options))
+
+    def metadata(self, title=None, style=None, page=None, **settings) -> dict:
+        """Metadata for the writers: ``title`` and ``options``, everything that made the drawing
+        (kinds, camera, extract options) and the output ``settings``. No timestamp."""
+        from .jsonio import camera_dict
+        from .style import get_style
+
+        opts = {"lines": self.kinds, "visibility": self.visibility, "camera": camera_dict(self.camera),
+                **self.options, "style": get_style(style).name}
+        if page is not None:
+            opts["page"] = page if isinstance(page, str) else repr(page)
+        opts.update({k: v for k, v in settings.items() if v is not None})
+        return {"title": title, "options": opts}
+
+    def _meta(self, title, metadata, style, page, hidden, kinds, process_options):
+        if metadata is None:
+            metadata = self.metadata(title, style, page, hidden=hidden, kinds=kinds, **process_options)
+        elif title is not None:
+            from .style import metadata_dict
+
+            metadata = dict(metadata_dict(metadata), title=title)
+        return metadata
+
+    def svg(self, hidden=None, *, style=None, page=None, title=None, metadata=None, kinds=None,
+            **process_options) -> str:
+        """The drawing as an SVG document (str).
+
+        hidden : also draw the hidden lines, in their own dashed, light layers (default: the style's)
+        style : preset name (``default``, ``plotter``, ``illustration``, ``debug``), .toml/.json file,
+            dict or :class:`lines3d.style.Style`
+        page : None (the image's own size at 96 px per inch), ``"A4"``, ``"A3"``, ``"letter"``,
+            ``"WxH<unit>"`` or a :class:`lines3d.style.Page`
+        title, metadata : the document's title, or a metadata dict (``title``, ``command``,
+            ``options``, ``description``); by default the options that made the drawing
+        kinds : the kinds to draw (default: all of the drawing's)
+        **process_options : :func:`lines3d.plot.process` keywords (``merge_kinds``, ``merge_tolerance``,
+            ``min_length``, ``simplify_tolerance``, ``order_strokes`` ...)
+        """
+        from .style import svg_text
+
+        lay = self.layout(hidden, style=style, page=page, kinds=kinds, **process_options)
+        return svg_text(lay, self._meta(title, metadata, style, page, hidden, kinds, process_options))
+
+    def png(self, hidden=None, *, style=None, page=None, kinds=None, scale=1.0, **process_options) -> bytes:
+        """A PNG preview (bytes) of exactly what :meth:`svg` draws, ``scale`` pixels per page px."""
+        from .png import render_layout
+
+        return render_layout(self.layout(hidden, style=style, page=page, kinds=kinds, **process_options), scale)
+
+    def json(self, hidden=None, *, style=None, title=None, metadata=None, kinds=None, **process_options) -> str:
+        """The strokes as JSON text (:mod:`lines3d.jsonio`): kinds, points in pixels and in world
+        coordinates, strength and depth, visible and hidden."""
+        from .jsonio import dumps, strokes_data
+        from .style import plot_strokes
+
+        _, S, keys, _ = plot_strokes(self, style, hidden, kinds, **self._process(process_options))
+        meta = self._meta(title, metadata, style, None, hidden, kinds, process_options)
+        return dumps(strokes_data(S, keys, self.camera, meta))
+
+    def save(self, path, format=None, **options):
+        """Write the drawing to ``path`` atomically (temporary file, then rename), as ``format``
+        (``"svg"``, ``"png"`` or ``"json"``; default: from the extension). ``options`` are those of
+        :meth:`svg`, :meth:`png` or :meth:`json`."""
+        import os
+
         from .io import write_atomic
 
-        write_atomic(path, self.svg(hidden=hidden, **style).encode("utf-8"))
+        fmt = format or os.path.splitext(os.fspath(path))[1].lower().lstrip(".")
+        if fmt not in OUTPUT_FORMATS:
+            raise OptionError(f"output format must be one of {', '.join(OUTPUT_FORMATS)} (from the file's extension "
+                              f"or format=), got {fmt!r} for {os.fspath(path)!r}")
+        data = getattr(self, fmt)(**options)
+        write_atomic(path, data if isinstance(data, bytes) else data.encode("utf-8"))
+
+    def to_svg(self, path, hidden=None, **options):
+        """Write the SVG to ``path`` atomically; ``options`` as :meth:`svg`."""
+        self.save(path, "svg", hidden=hidden, **options)
+
+    def to_png(self, path, hidden=None, **options):
+        """Write the PNG preview to ``path`` atomically; ``options`` as :meth:`png`."""
+        self.save(path, "png", hidden=hidden, **options)
+
+    def to_json(self, path, hidden=None, **options):
+        """Write the JSON strokes to ``path`` atomically; ``options`` as :meth:`json`."""
+        self.save(path, "json", hidden=hidden, **options)
 
     def _repr_svg_(self):
+        """Inline display in Jupyter: the default SVG."""
         return self.svg()
 
     def __repr__(self):

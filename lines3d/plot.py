@@ -51,6 +51,8 @@ PRIORITY = ("contours", "boundaries", "creases", "suggestive_contours", "ridges"
 MERGED_KIND = "lines"
 #: Strokes shorter than this (px) count as "short" in :func:`stats`.
 SHORT = 2.0
+#: Per-point attributes holding each point's world position (:meth:`Strokes.from_drawing`).
+WORLD = ("world_x", "world_y", "world_z")
 
 
 # --- the container -------------------------------------------------------------------------------------
@@ -193,7 +195,10 @@ class Strokes:
         hidden : bool or "both"
             Take the visible pieces (False), the hidden ones (True) or both (hidden strokes first).
 
-        Every stroke end, in particular every visibility split point, is flagged ``keep``.
+        Lines are clipped to the near plane and to the image grown by ``lines3d.svg.CLIP_MARGIN``
+        (:func:`lines3d.svg.screen_pieces`). Every stroke end, in particular every visibility split
+        point, is flagged ``keep``. Besides the drawing's attributes (``strength``, ``depth``) each
+        point carries its world position as ``world_x``, ``world_y``, ``world_z`` (see ``WORLD``).
         """
         if kinds is None:
             kinds = drawing.kinds
@@ -201,6 +206,8 @@ class Strokes:
             kinds = [s for s in kinds.replace(" ", "").split(",") if s]
         if hidden not in (True, False, "both"):
             raise OptionError(f"hidden must be True, False or 'both', got {hidden!r}")
+        from .svg import screen_pieces
+
         cam = drawing.camera
         size = (cam.width, cam.height)
         flags = (True, False) if hidden == "both" else (bool(hidden),)
@@ -208,8 +215,11 @@ class Strokes:
         for flag in flags:
             for kind in kinds:
                 P = drawing.lines(kind, hidden=flag)
-                parts.append(cls.from_polylines(P, cam.project(P.points) if len(P.points) else
-                                                np.zeros((0, 2)), kind, flag, size))
+                pieces = screen_pieces(cam, P)
+                attrs = {name: pieces.interpolate(v) for name, v in P.attrs.items()}
+                world = pieces.interpolate(P.points) if len(P.points) else np.zeros((0, 3))
+                attrs.update({name: world[:, i] for i, name in enumerate(WORLD)})
+                parts.append(cls(pieces.xy, pieces.offsets, attrs, pieces.closed, kind, flag, size=size))
         return cls.concatenate(parts, size=size)
 
     # slicing ----------------------------------------------------------------------------------------

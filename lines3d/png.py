@@ -1,42 +1,73 @@
-"""PNG preview: the drawing rasterized with Pillow (4x supersampled, then downsampled)."""
+"""PNG preview: exactly what the SVG draws (the same :class:`lines3d.style.Layout`), rasterized with
+Pillow on white, supersampled then downsampled.
+
+The image is the page at ``scale`` pixels per page px (96 per inch): the default page (the camera's
+image) gives a PNG of the camera's width x height; A4 gives 794 x 1123 at scale 1.
+"""
 from __future__ import annotations
 
 import io
+import math
 
 import numpy as np
 
 from .errors import OptionError
 
 
-def render_png(drawing, hidden=False, scale=1.0, supersample=4) -> bytes:
-    """PNG bytes of a Drawing, ``scale`` times the camera's pixel size, on white."""
+def _rgb(colour):
+    from PIL import ImageColor
+
+    return np.array(ImageColor.getrgb(colour)[:3], float)
+
+
+def png_size(page, scale=1.0):
+    """(width, height) in pixels of the PNG of ``page`` at ``scale``: the page rounded up to whole pixels."""
+    return (max(1, int(math.ceil(page.width * scale - 1e-9))), max(1, int(math.ceil(page.height * scale - 1e-9))))
+
+
+def render_layout(lay, scale=1.0, supersample=4) -> bytes:
+    """PNG bytes of a :class:`lines3d.style.Layout`, ``scale`` pixels per page px.
+
+    Opacity is drawn as the colour mixed with the white paper; dashed layers are cut into dashes.
+    """
     try:
         from PIL import Image, ImageDraw
     except ImportError:
-        raise OptionError("PNG output needs Pillow: pip install pillow (or lines3d[png])") from None
-    from .svg import STYLE, _FALLBACK
+        raise OptionError("PNG output needs Pillow: pip install pillow") from None
+    from .plot import Strokes
+    from .style import _dash_split
 
-    cam = drawing.camera
+    try:
+        scale = float(scale)
+    except (TypeError, ValueError):
+        raise OptionError(f"PNG scale must be a number, got {scale!r}") from None
+    if not 0 < scale <= 16:
+        raise OptionError(f"PNG scale must be in (0, 16], got {scale!r}")
+    supersample = int(supersample)
+    W, H = png_size(lay.page, scale)
+    if W * H * supersample ** 2 > 400e6:
+        raise OptionError(f"a {W} x {H} PNG is too large to render; lower the scale")
     k = scale * supersample
-    W, H = int(round(cam.width * scale)), int(round(cam.height * scale))
     img = Image.new("RGB", (W * supersample, H * supersample), "white")
     pen = ImageDraw.Draw(img)
-    passes = ([(kind, True) for kind in drawing.kinds] if hidden else []) + [(kind, False) for kind in drawing.kinds]
-    for kind, is_hidden in passes:
-        P = drawing.lines(kind, hidden=is_hidden)
-        if not len(P):
-            continue
-        colour, width = STYLE.get(kind, _FALLBACK)
-        rgb = np.array([int(colour[i:i + 2], 16) for i in (1, 3, 5)], float)
-        xy = cam.project(P.points) * k
-        strength = P.attrs.get("strength")
-        for i in range(len(P)):
-            a, b = P.offsets[i], P.offsets[i + 1]
-            alpha = 0.3 if is_hidden else float(np.clip(np.mean(strength[a:b]), 0.05, 1)) if strength is not None else 1.0
-            c = tuple(int(round(255 - alpha * (255 - v))) for v in rgb)
-            w = max(1, int(round(width * k * (0.6 if is_hidden else 1))))
-            pen.line([tuple(p) for p in xy[a:b]], fill=c, width=w, joint="curve")
+    for L in lay.layers:
+        rgb = _rgb(L.line.color)
+        items = L.items
+        if L.dash and items:
+            S = _dash_split(Strokes.from_list([p for p, *_ in items], closed=[c for _, c, *_ in items]), L.dash)
+            items = [(p, False, L.line.width, L.line.opacity) for p in S.to_list()]
+        for pts, _, width, opacity in items:
+            c = tuple(int(round(255 - min(1.0, opacity) * (255 - v))) for v in rgb)
+            w = max(1, int(round(width * k)))
+            xy = [tuple(p) for p in (np.asarray(pts) * k).tolist()]
+            if len(xy) >= 2:
+                pen.line(xy, fill=c, width=w, joint="curve")
     img = img.resize((W, H), Image.LANCZOS)
     buf = io.BytesIO()
     img.save(buf, format="PNG", optimize=False)
     return buf.getvalue()
+
+
+def render_png(drawing, hidden=None, scale=1.0, **options) -> bytes:
+    """PNG bytes of a Drawing: :meth:`lines3d.Drawing.png`."""
+    return drawing.png(hidden, scale=scale, **options)

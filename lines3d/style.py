@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import OptionError
+from .svg import xml_id, xml_text
 
 PX_PER_IN = 96.0
 UNITS = {"px": 1.0, "mm": PX_PER_IN / 25.4, "cm": PX_PER_IN / 2.54, "in": PX_PER_IN}
@@ -528,19 +529,54 @@ def get_page(spec=None, orientation=None, margin="10mm", fit="contain", image_si
 
 
 # --- SVG ------------------------------------------------------------------------------------------
+# --- layout: what every writer draws ------------------------------------------------------------------
 
 
-def _layers(strokes_by_layer):
-    """[(label, kind, hidden, Strokes)] in drawing order."""
+@dataclass
+class PlacedLayer:
+    """One layer laid out on the page.
+
+    label, kind, hidden : the layer's name (``"contours (hidden)"``), line kind and visibility
+    line : the layer's LineStyle (colour, width px, opacity, dash)
+    items : list of ``(points (k, 2) page px, closed, width px, opacity)``, one per drawn polyline
+        (closed ones repeat their first point at the end)
+    dash : dash pattern (page px) the renderer applies, or None (solid, or already cut into dashes)
+    """
+
+    label: str
+    kind: str
+    hidden: bool
+    line: LineStyle
+    items: list
+    dash: tuple = None
+
+
+@dataclass
+class Layout:
+    """Strokes styled and placed on a page: ``page``, ``style``, ``layers`` (list of PlacedLayer, in
+    drawing order), and ``scale``, ``translate``: page px = scale * image px + translate."""
+
+    page: Page
+    style: Style
+    layers: list
+    scale: float = 1.0
+    translate: tuple = (0.0, 0.0)
+
+
+def _label(kind, hidden):
+    return f"{kind} (hidden)" if hidden else kind
+
+
+def _layers(strokes_by_layer, keys=None):
+    """[(label, kind, hidden, Strokes)] in drawing order; ``keys`` [(hidden, kind)] names the layers of
+    a Strokes (empty ones included), default :func:`lines3d.plot.layer_keys`."""
     from .plot import Strokes, layer_keys
 
     if isinstance(strokes_by_layer, Strokes):
         S = strokes_by_layer
-        out = []
-        for hidden, kind in layer_keys(S):
-            out.append((f"{kind} (hidden)" if hidden else kind, kind, hidden,
-                        S.select((S.kind == kind) & (S.hidden == hidden))))
-        return out
+        keys = list(dict.fromkeys([tuple(k) for k in keys] + layer_keys(S))) if keys is not None else layer_keys(S)
+        return [(_label(kind, hidden), kind, bool(hidden), S.select((S.kind == kind) & (S.hidden == hidden)))
+                for hidden, kind in keys]
     if not isinstance(strokes_by_layer, dict):
         raise OptionError(f"strokes_by_layer must be Strokes or a dict label -> Strokes, got "
                           f"{type(strokes_by_layer).__name__}")
@@ -553,40 +589,44 @@ def _layers(strokes_by_layer):
     return out
 
 
-def _unique_id(label, used):
-    base = "layer-" + (re.sub(r"[^A-Za-z0-9_-]+", "-", label).strip("-") or "layer")
-    ident, i = base, 2
-    while ident in used:
-        ident, i = f"{base}-{i}", i + 1
-    used.add(ident)
-    return ident
+def layout(strokes_by_layer, style=None, page=None, layers=None) -> Layout:
+    """Style the strokes (image px) and place them on the page; see :func:`render_svg` for the arguments."""
+    from .plot import Strokes, drop_weak
+
+    st = get_style(style)
+    parts = _layers(strokes_by_layer, layers)
+    if st.min_strength > 0:
+        parts = [(lab, k, h, drop_weak(S, st.min_strength)) for lab, k, h, S in parts]
+    sizes = [S.size for *_, S in parts if S.size is not None]
+    everything = Strokes.concatenate([S for *_, S in parts]) if parts else Strokes.empty()
+    bbox = everything.bbox()
+    if page is None and not sizes:
+        sizes = [(math.ceil(bbox[2]) if bbox else 1, math.ceil(bbox[3]) if bbox else 1)]
+    pg = get_page(page, image_size=sizes[0] if sizes else None)
+    pad = 0.5 * max([_layer_line(st, k, h).width for _, k, h, _ in parts] or [0])  # ink inside the margins
+    scale, (tx, ty) = pg.transform(bbox, pad)
+    dep = everything.attrs.get("depth")
+    depth_range = (float(dep.min()), float(dep.max())) if dep is not None and len(dep) else None
+    placed = []
+    for label, kind, hidden, S in parts:
+        ls = _layer_line(st, kind, hidden)
+        split = bool(hidden and st.hidden.dashes == "split" and ls.dash)
+        items = []
+        if len(S):
+            P = S.transformed(scale, (tx, ty))
+            if split:
+                P = _dash_split(P, ls.dash)
+            items = list(_items(P, st, ls, hidden, depth_range))
+        placed.append(PlacedLayer(xml_text(label), kind, hidden, ls, items, None if split else ls.dash))
+    return Layout(pg, st, placed, scale, (tx, ty))
 
 
-def _description(metadata):
-    from . import __version__
-
-    if metadata is None:
-        metadata = {}
-    elif isinstance(metadata, str):
-        metadata = {"title": metadata}
-    elif not isinstance(metadata, dict):
-        raise OptionError(f"metadata must be a title str or a dict, got {type(metadata).__name__}")
-    unknown = set(metadata) - {"title", "command", "options", "description"}
-    if unknown:
-        raise OptionError(f"unknown metadata key {sorted(unknown)[0]!r}; known: title, command, options, description")
-    lines = [f"lines3d {__version__}"]
-    if metadata.get("command"):
-        cmd = metadata["command"]
-        lines.append("command: " + (cmd if isinstance(cmd, str) else " ".join(str(c) for c in cmd)))
-    if metadata.get("options"):
-        opts = metadata["options"]
-        if not isinstance(opts, dict):
-            raise OptionError(f"metadata options must be a dict, got {type(opts).__name__}")
-        lines.append("options: " + json.dumps(opts, sort_keys=True, default=str))
-    if metadata.get("description"):
-        lines.append(str(metadata["description"]))
-    title = metadata.get("title")
-    return (None if title is None else str(title)), "\n".join(lines)
+def _layer_line(st: Style, kind, hidden) -> LineStyle:
+    ls = st.line(kind)
+    if not hidden:
+        return ls
+    h = st.hidden
+    return LineStyle(h.color or ls.color, ls.width * h.width_scale, ls.opacity * h.opacity, h.dash)
 
 
 def _factors(S, style: Style, depth_range):
@@ -632,96 +672,20 @@ def _dash_split(S, pattern):
     return simplify(_runs(D, on), 0.02)
 
 
-def render_svg(strokes_by_layer, style=None, page=None, metadata=None) -> str:
-    """The SVG text of strokes (image px): one Inkscape layer per kind, styled, laid out on a page.
-
-    Parameters
-    ----------
-    strokes_by_layer : Strokes, or dict label -> Strokes / list of (k, 2) arrays
-        A Strokes gives one layer per (kind, hidden), hidden layers first; a dict gives one layer per
-        entry, styled by its label as a kind (hidden when all its strokes are).
-    style : see :func:`get_style` (default: the ``default`` preset)
-    page : see :func:`get_page` (default: the image's own size, from ``Strokes.size``)
-    metadata : title str, or dict with ``title``, ``command`` (str or list), ``options`` (dict),
-        ``description``. Written as <title> and <desc> with the lines3d version; no timestamp.
-
-    Returns
-    -------
-    str : the SVG document (ends with a newline).
-    """
-    import svgwrite
-    from svgwrite.extensions import Inkscape
-
-    from .plot import Strokes, drop_weak
-
-    st = get_style(style)
-    layers = _layers(strokes_by_layer)
-    if st.min_strength > 0:
-        layers = [(lab, k, h, drop_weak(S, st.min_strength)) for lab, k, h, S in layers]
-    sizes = [S.size for *_, S in layers if S.size is not None]
-    everything = Strokes.concatenate([S for *_, S in layers]) if layers else Strokes.empty()
-    bbox = everything.bbox()
-    if page is None and not sizes:
-        sizes = [(math.ceil(bbox[2]) if bbox else 1, math.ceil(bbox[3]) if bbox else 1)]
-    pg = get_page(page, image_size=sizes[0] if sizes else None)
-    pad = 0.5 * max([_layer_line(st, k, h).width for _, k, h, _ in layers] or [0])  # ink inside the margins
-    scale, (tx, ty) = pg.transform(bbox, pad)
-    dep = everything.attrs.get("depth")
-    depth_range = (float(dep.min()), float(dep.max())) if dep is not None and len(dep) else None
-
-    root = pg.root_attributes()
-    doc = svgwrite.Drawing(size=(root["width"], root["height"]), viewBox=root["viewBox"], profile="full",
-                           debug=False)
-    inkscape = Inkscape(doc)
-    title, desc = _description(metadata)
-    doc.set_desc(title=title, desc=desc)
-    used = set()
-    for label, kind, hidden, S in layers:
-        ls = _layer_line(st, kind, hidden)
-        attrs = {"fill": "none", "stroke": ls.color, "stroke_width": _fmt(ls.width),
-                 "stroke_linecap": st.linecap, "stroke_linejoin": st.linejoin}
-        layer = inkscape.layer(label=label, id=_unique_id(label + (" hidden" if hidden and "hidden" not in label
-                                                                   else ""), used), **attrs)
-        if ls.opacity < 1:
-            layer["stroke-opacity"] = _fmt(ls.opacity)
-        split = hidden and st.hidden.dashes == "split" and ls.dash
-        if ls.dash and not split:
-            layer["stroke-dasharray"] = ",".join(_fmt(v) for v in ls.dash)
-        doc.add(layer)
-        if not len(S):
-            continue
-        P = S.transformed(scale, (tx, ty))
-        if split:
-            P = _dash_split(P, ls.dash)
-        for el in _elements(doc, P, st, ls, hidden, depth_range):
-            layer.add(el)
-    return doc.tostring() + "\n"
-
-
-def _layer_line(st: Style, kind, hidden) -> LineStyle:
-    ls = st.line(kind)
-    if not hidden:
-        return ls
-    h = st.hidden
-    return LineStyle(h.color or ls.color, ls.width * h.width_scale, ls.opacity * h.opacity, h.dash)
-
-
-def _elements(doc, P, st: Style, ls: LineStyle, hidden, depth_range):
-    """svgwrite polylines/polygons of the strokes P (page px)."""
+def _items(P, st: Style, ls: LineStyle, hidden, depth_range):
+    """(points, closed, width, opacity) of the strokes P (page px), styled."""
     from .plot import Strokes, _densify, simplify
 
     if not st.varies or hidden:
         for pts, closed in zip(P.to_list(), P.closed):
-            yield _poly(doc, pts, closed)
+            yield pts, bool(closed), ls.width, ls.opacity
         return
     if st.levels == 0:  # one width and opacity per stroke: the means of its points'
         fw, fo = _factors(P, st, depth_range)
         n = np.maximum(P.counts, 1)
         w, o = np.add.reduceat(fw, P.offsets[:-1]) / n, np.add.reduceat(fo, P.offsets[:-1]) / n
         for pts, closed, wi, oi in zip(P.to_list(), P.closed, w, o):
-            el = _poly(doc, pts, closed)
-            _style_el(el, ls, wi, oi)
-            yield el
+            yield pts, bool(closed), ls.width * wi, min(1.0, ls.opacity * oi)
         return
     # along the stroke: quantize the factors into `levels` steps and cut where the step changes
     D = _densify(P, 2.0 if st.taper <= 0 else min(2.0, st.taper / st.levels))
@@ -740,9 +704,114 @@ def _elements(doc, P, st: Style, ls: LineStyle, hidden, depth_range):
         if b - a < 2:
             continue
         pts = simplify(Strokes(D.points[a:b], [0, b - a]), 0.05).points
-        el = _poly(doc, pts, bool(P.closed[s]) and whole)
-        _style_el(el, ls, qw[a] / st.levels, qo[a] / st.levels)
-        yield el
+        yield pts, bool(P.closed[s]) and whole, ls.width * qw[a] / st.levels, \
+            min(1.0, ls.opacity * qo[a] / st.levels)
+
+
+# --- SVG ------------------------------------------------------------------------------------------
+
+
+def _unique_id(label, used):
+    base = "layer-" + (xml_id(label) or "layer")
+    ident, i = base, 2
+    while ident in used:
+        ident, i = f"{base}-{i}", i + 1
+    used.add(ident)
+    return ident
+
+
+def metadata_dict(metadata) -> dict:
+    """``metadata`` (None, a title str or a dict) checked, as a dict with keys among ``title``,
+    ``command`` (str or list), ``options`` (dict) and ``description``."""
+    if metadata is None:
+        return {}
+    if isinstance(metadata, str):
+        return {"title": metadata}
+    if not isinstance(metadata, dict):
+        raise OptionError(f"metadata must be a title str or a dict, got {type(metadata).__name__}")
+    unknown = set(metadata) - {"title", "command", "options", "description"}
+    if unknown:
+        raise OptionError(f"unknown metadata key {sorted(unknown)[0]!r}; known: title, command, options, description")
+    if metadata.get("options") is not None and not isinstance(metadata["options"], dict):
+        raise OptionError(f"metadata options must be a dict, got {type(metadata['options']).__name__}")
+    return dict(metadata)
+
+
+def command_text(cmd) -> str:
+    """A command given as a str or a list of arguments, as one line (arguments quoted as a shell would)."""
+    import shlex
+
+    return cmd if isinstance(cmd, str) else " ".join(shlex.quote(str(c)) for c in cmd)
+
+
+def _description(metadata):
+    """(title or None, description text): the lines3d version, the command, the options (sorted
+    JSON) and any description; user text made XML-safe with :func:`lines3d.svg.xml_text`."""
+    from . import __version__
+
+    metadata = metadata_dict(metadata)
+    lines = [f"lines3d {__version__}"]
+    if metadata.get("command"):
+        lines.append("command: " + command_text(metadata["command"]))
+    if metadata.get("options"):
+        lines.append("options: " + json.dumps(metadata["options"], sort_keys=True, default=str))
+    if metadata.get("description"):
+        lines.append(str(metadata["description"]))
+    title = metadata.get("title")
+    return (None if title is None else xml_text(title)), xml_text("\n".join(lines))
+
+
+def render_svg(strokes_by_layer, style=None, page=None, metadata=None, layers=None) -> str:
+    """The SVG text of strokes (image px): one Inkscape layer per kind, styled, laid out on a page.
+
+    Parameters
+    ----------
+    strokes_by_layer : Strokes, or dict label -> Strokes / list of (k, 2) arrays
+        A Strokes gives one layer per (kind, hidden), hidden layers first; a dict gives one layer per
+        entry, styled by its label as a kind (hidden when all its strokes are).
+    style : see :func:`get_style` (default: the ``default`` preset)
+    page : see :func:`get_page` (default: the image's own size, from ``Strokes.size``)
+    metadata : title str, or dict with ``title``, ``command`` (str or list), ``options`` (dict),
+        ``description``. Written as <title> and <desc> with the lines3d version; no timestamp.
+    layers : list of (hidden, kind), optional
+        The layers of a Strokes in drawing order, written even when empty (others present follow).
+
+    Returns
+    -------
+    str : the SVG document (ends with a newline).
+    """
+    return svg_text(layout(strokes_by_layer, style, page, layers), metadata)
+
+
+def svg_text(lay: Layout, metadata=None) -> str:
+    """The SVG document of a :class:`Layout`."""
+    import svgwrite
+    from svgwrite.extensions import Inkscape
+
+    st = lay.style
+    root = lay.page.root_attributes()
+    doc = svgwrite.Drawing(size=(root["width"], root["height"]), viewBox=root["viewBox"], profile="full",
+                           debug=False)
+    inkscape = Inkscape(doc)
+    title, desc = _description(metadata)
+    doc.set_desc(title=title, desc=desc)
+    used = set()
+    for L in lay.layers:
+        ls = L.line
+        attrs = {"fill": "none", "stroke": ls.color, "stroke_width": _fmt(ls.width),
+                 "stroke_linecap": st.linecap, "stroke_linejoin": st.linejoin}
+        suffix = " hidden" if L.hidden and "hidden" not in L.label else ""
+        layer = inkscape.layer(label=L.label, id=_unique_id(L.label + suffix, used), **attrs)
+        if ls.opacity < 1:
+            layer["stroke-opacity"] = _fmt(ls.opacity)
+        if L.dash:
+            layer["stroke-dasharray"] = ",".join(_fmt(v) for v in L.dash)
+        doc.add(layer)
+        for pts, closed, width, opacity in L.items:
+            el = _poly(doc, pts, closed)
+            _style_el(el, ls, width, opacity)
+            layer.add(el)
+    return doc.tostring() + "\n"
 
 
 def _poly(doc, pts, closed):
@@ -757,30 +826,56 @@ def _with_points(el, pts):
     return el
 
 
-def _style_el(el, ls: LineStyle, wf, of):
-    w, o = _fmt(ls.width * wf), _fmt(min(1.0, ls.opacity * of))
+def _style_el(el, ls: LineStyle, width, opacity):
+    w, o = _fmt(width), _fmt(min(1.0, opacity))
     if w != _fmt(ls.width):
         el["stroke-width"] = w
     if o != _fmt(ls.opacity):
         el["stroke-opacity"] = o
 
 
-# --- one shot ---------------------------------------------------------------------------------------
+# --- from a Drawing ---------------------------------------------------------------------------------
 
 
-def plot_svg(drawing, style=None, page=None, metadata=None, hidden=None, kinds=None, **process_options) -> str:
-    """SVG text of a Drawing, processed for plotting and styled.
+def _kind_list(drawing, kinds):
+    if kinds is None:
+        return list(drawing.kinds)
+    names = [s for s in kinds.replace(" ", "").split(",") if s] if isinstance(kinds, str) else list(kinds)
+    for k in names:
+        if k not in drawing.kinds:
+            raise OptionError(f"line kind {k!r} is not in this drawing; it has: {', '.join(drawing.kinds)}")
+    return list(dict.fromkeys(names))
+
+
+def plot_strokes(drawing, style=None, hidden=None, kinds=None, **process_options):
+    """The strokes of a Drawing, processed for plotting: ``(Style, Strokes, layers, report)``.
 
     ``hidden`` (default: the style's ``hidden.show``) adds the hidden lines; ``kinds`` selects kinds;
-    ``process_options`` go to :func:`lines3d.plot.process` (e.g. ``merge_kinds=True`` for one layer).
-    The style's ``min_strength`` drops weak strokes before processing.
+    the style's ``min_strength`` drops weak strokes first; ``process_options`` go to
+    :func:`lines3d.plot.process` (e.g. ``merge_kinds=True`` for one layer). ``layers`` lists every layer
+    as ``(hidden, kind)`` in drawing order, empty ones included; ``report`` is process()'s.
     """
-    from .plot import Strokes, drop_weak, process
+    from .plot import MERGED_KIND, Strokes, drop_weak, process
 
     st = get_style(style)
     show_hidden = st.hidden.show if hidden is None else bool(hidden)
-    S = Strokes.from_drawing(drawing, kinds, "both" if show_hidden else False)
+    names = _kind_list(drawing, kinds)
+    S = Strokes.from_drawing(drawing, names, "both" if show_hidden else False)
     if st.min_strength > 0:
         S = drop_weak(S, st.min_strength)
-    S, _ = process(S, **process_options)
-    return render_svg(S, st, page, metadata)
+    S, report = process(S, **process_options)
+    merged = process_options.get("merge_kinds")
+    labels = [merged if isinstance(merged, str) else MERGED_KIND] if merged else names
+    keys = ([(True, k) for k in labels] if show_hidden else []) + [(False, k) for k in labels]
+    return st, S, keys, report
+
+
+def plot_layout(drawing, style=None, page=None, hidden=None, kinds=None, **process_options) -> Layout:
+    """:func:`plot_strokes` styled and placed on ``page`` (a :class:`Layout`)."""
+    st, S, keys, _ = plot_strokes(drawing, style, hidden, kinds, **process_options)
+    return layout(S, st, page, keys)
+
+
+def plot_svg(drawing, style=None, page=None, metadata=None, hidden=None, kinds=None, **process_options) -> str:
+    """SVG text of a Drawing, processed for plotting and styled (see :func:`plot_strokes`)."""
+    return svg_text(plot_layout(drawing, style, page, hidden, kinds, **process_options), metadata)

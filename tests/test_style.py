@@ -266,7 +266,7 @@ def test_layers_metadata_and_escaping(strokes):
     root = ET.fromstring(text)
     assert root.find(SVG + "title").text == title
     desc = root.find(SVG + "desc").text
-    assert f"lines3d {lines3d.__version__}" in desc and "a&b.obj --style <plotter>" in desc
+    assert f"lines3d {lines3d.__version__}" in desc and "draw 'a&b.obj' --style '<plotter>'" in desc, "quoted as a shell would"
     assert '"merge_kinds": false' in desc and '"page": "A4"' in desc
     labels = [g.get(INK + "label") for g in layers(root)]
     assert labels == ["contours & <stuff>", "contours & [stuff]"]
