@@ -23,6 +23,11 @@ def _vec3(value, name):
     return a
 
 
+def _show(v):
+    """A vector for a message: ``(1, 2.5, -0)``, not numpy's ``(np.float64(1.0), ...)``."""
+    return "(" + ", ".join(f"{float(x):.6g}" for x in v) + ")"
+
+
 #: Largest image (width x height pixels) a camera may have: the depth buffer of visibility
 #: holds two float64 arrays of this size (2 GiB here), so a larger request is refused up front.
 MAX_PIXELS = 2 ** 27
@@ -90,12 +95,12 @@ class Camera:
         dist = np.linalg.norm(forward)
         scale = max(np.abs(self.eye).max(), np.abs(self.target).max(), 1e-300)
         if not dist > 1e-12 * scale:
-            raise CameraError(f"eye and target must differ, both are {tuple(self.eye)}")
+            raise CameraError(f"eye and target must differ, both are {_show(self.eye)}")
         forward = forward / dist
         right = np.cross(forward, up)
         nr = np.linalg.norm(right)
         if not nr > 1e-9 * np.linalg.norm(up):
-            raise CameraError(f"up {tuple(up)} must not be parallel to the view direction {tuple(forward)}")
+            raise CameraError(f"up {_show(up)} must not be parallel to the view direction {_show(forward)}")
         right /= nr
         self.forward, self.right, self.up = forward, right, np.cross(right, forward)
         self.distance = float(dist)

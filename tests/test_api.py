@@ -137,6 +137,15 @@ def test_camera_rejects(kw, word):
         cam(**kw)
 
 
+def test_camera_messages_show_the_vectors_plainly():
+    with pytest.raises(lines3d.CameraError) as err:
+        cam(eye=(1, 2.5, 3), target=(1, 2.5, 3))
+    assert str(err.value) == "eye and target must differ, both are (1, 2.5, 3)"
+    with pytest.raises(lines3d.CameraError) as err:
+        cam(eye=(0, 0, 5), up=(0, 0, 2))
+    assert str(err.value) == "up (0, 0, 2) must not be parallel to the view direction (0, 0, -1)"
+
+
 @pytest.mark.parametrize("vh", [0.0, -1.0, float("nan"), float("inf"), None])
 def test_orthographic_camera_needs_positive_view_height(vh):
     with pytest.raises(lines3d.CameraError, match="view_height"):
