@@ -118,6 +118,11 @@ def runs(folder, tmp_path_factory):
     o = out("bad-option")
     jobs["bad-option"] = (o, _cmd("draw", folder / "good.obj", folder / "good.off", "-o", f"{o}/",
                                   "--lines", "contours,nope", "--keep-going"))
+    for name, flag, value in (("negative-threshold", "--sc-threshold", "-1"),
+                              ("nan-threshold", "--ridge-threshold", "nan")):
+        o = out(name)
+        jobs[name] = (o, _cmd("draw", folder / "good.obj", folder / "good.off", "-o", f"{o}/", flag, value,
+                              "--keep-going"))
     o = out("title")
     jobs["title"] = (o, _cmd("draw", folder / 'we<ird>&"q\'.obj', "-o", f"{o}/", "--size", "120x90"))
     envs = {}
@@ -188,7 +193,9 @@ def test_without_keep_going_the_first_failure_stops_the_batch(runs):
 
 
 @pytest.mark.parametrize("case,word", [("not-a-dir", "must be a directory"), ("missing-dir", "does not exist"),
-                                       ("collision", "would both write"), ("bad-option", "nope")])
+                                       ("collision", "would both write"), ("bad-option", "nope"),
+                                       ("negative-threshold", "sc_threshold must be finite and >= 0, got -1"),
+                                       ("nan-threshold", "ridge_threshold must be finite and >= 0, got nan")])
 def test_batch_refusals_are_one_line_before_any_drawing(runs, case, word):
     o, r = runs[case]
     errors, lines = _errors(r)
