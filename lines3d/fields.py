@@ -5,6 +5,9 @@ from functools import cached_property
 
 import numpy as np
 
+#: Suggestive contours fade in over tan(theta) D_w kr in [0, SC_FADE / fs^2] (DeCarlo et al. 2004).
+SC_FADE = 0.03
+
 
 class ViewFields:
     """View-dependent per-vertex scalars on the mesh's smooth surface.
@@ -78,20 +81,23 @@ class ViewFields:
 
     @cached_property
     def sc_test(self):
-        """(num, den), each (ns,): tan(theta) D_w kr = num / den (DeCarlo et al. 2003, 2004).
+        """(test, strength), each (ns,): the suggestive-contour test and fade (DeCarlo et al. 2003, 2004).
 
-        D_w kr = C(w, w, w) - 2 tau_r^2 cot(theta) for unit tangent w, with geodesic
-        torsion tau_r = (k2 - k1) u w2 / sin^2(theta). Multiplying by tan(theta) and by
-        den = cos(theta) sin^2(theta) gives num = C(w~, w~, w~) - 2 tau_r^2 sin^2(theta) cos(theta)
-        with the unnormalized w~ = (u, w2). den > 0 on front-facing vertices.
+        tan(theta) D_w kr = num / den with D_w kr = C(w, w, w) - 2 tau_r^2 cot(theta) for unit
+        tangent w and geodesic torsion tau_r = (k2 - k1) u w2 / sin^2(theta); den = cos(theta)
+        sin^2(theta) > 0 on front faces, so num = C(w~, w~, w~) - 2 tau_r^2 sin^2(theta) cos(theta)
+        with the unnormalized w~ = (u, w2). test = num - den * sc_threshold / fs^2 (> 0 where the
+        test holds); strength = num / (num + den * SC_FADE / fs^2), in [0, 1].
         """
         from .kernels import compiled
 
         u, w2 = self.frame_view
         c = self.curvature
-        num, den = np.empty(len(u)), np.empty(len(u))
-        compiled()["_sc_fields"](c.k1, c.k2, c.C, u, w2, self.ndotv, num, den)
-        return num, den
+        fs2 = c.feature_size ** 2
+        test, strength = np.empty(len(u)), np.empty(len(u))
+        compiled()["_sc_fields"](c.k1, c.k2, c.C, u, w2, self.ndotv, self.options["sc_threshold"] / fs2,
+                                 SC_FADE / fs2, test, strength)
+        return test, strength
 
     @cached_property
     def view_curvature(self):
@@ -126,6 +132,14 @@ class ViewFields:
         k["_face_gradients"](s.vertices, s.faces, np.ascontiguousarray(f, dtype=np.float64), where, G)
         k["_directional_gradient"](G, np.ascontiguousarray(direction, dtype=np.float64), offsets, faces, where,
                                    out)
+        return out
+
+    def corners_of(self, faces):
+        """(ns,) bool: the smooth vertices that are a corner of a face where ``faces`` (m,) bool."""
+        from .kernels import compiled
+
+        out = np.zeros(len(self.surface.vertices), bool)
+        compiled()["_mark_corners"](self.surface.faces, np.ascontiguousarray(faces, dtype=bool), out)
         return out
 
     @property

@@ -60,11 +60,11 @@ def _tests(g):
     return list(g)
 
 
-def _columns(arrays, n):
-    """(n, k) float64 C-contiguous stack of k per-vertex arrays (n,)."""
+def _rows(arrays, n):
+    """(k, n) float64 stack of k per-vertex arrays (n,), one row each."""
     if not arrays:
-        return np.zeros((n, 0))
-    return np.ascontiguousarray(np.stack(arrays, axis=1), dtype=np.float64)
+        return np.zeros((0, n))
+    return np.ascontiguousarray(np.stack(arrays), dtype=np.float64)
 
 
 def candidate_faces(faces, f=None, g=None, all_positive=False):
@@ -77,7 +77,7 @@ def candidate_faces(faces, f=None, g=None, all_positive=False):
     n = len(f) if f is not None else (len(tests[0]) if tests else 0)
     out = np.empty(len(faces), bool)
     compiled()["_faces_where"](faces, np.zeros(0) if f is None else np.ascontiguousarray(f, dtype=np.float64),
-                               _columns(tests, n), bool(all_positive), out)
+                               _rows(tests, n), bool(all_positive), out)
     return out
 
 
@@ -112,9 +112,9 @@ def zero_crossings(vertices, faces, face_edges, f, g=None, attrs=None, face_mask
     if face_mask is not None:
         hit &= face_mask
     idx = np.flatnonzero(hit)
-    A = _columns([attrs[a] for a in names] + tests, len(f))
+    A = _rows([attrs[a] for a in names] + tests, len(f))
     k = len(idx)
-    pts, keys, vals, keep = np.empty((k, 2, 3)), np.empty((k, 2), np.int64), np.empty((k, 2, A.shape[1])), \
+    pts, keys, vals, keep = np.empty((k, 2, 3)), np.empty((k, 2), np.int64), np.empty((k, 2, A.shape[0])), \
         np.empty(k, bool)
     compiled()["_zero_segments"](np.ascontiguousarray(vertices, dtype=np.float64), faces, face_edges, f, A,
                                  len(tests), idx, pts, keys, vals, keep)
@@ -168,7 +168,7 @@ def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, att
         face_mask = candidate_faces(faces, g=tests) if tests else np.ones(len(faces), bool)
     idx = np.flatnonzero(face_mask)
     slope = np.ascontiguousarray(slope, dtype=np.float64)
-    A = _columns([attrs[a] for a in names] + tests, len(slope))
+    A = _rows([attrs[a] for a in names] + tests, len(slope))
     D = np.ascontiguousarray(direction, dtype=np.float64)
     V = np.ascontiguousarray(vertices, dtype=np.float64)
     k = compiled()
@@ -178,6 +178,6 @@ def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, att
     np.cumsum(count, out=start[1:])
     n = int(start[-1])
     pts, keys, face = np.empty((n, 2, 3)), np.empty((n, 2), np.int64), np.empty(n, np.int64)
-    vals, keep = np.empty((n, 2, A.shape[1])), np.empty(n, bool)
+    vals, keep = np.empty((n, 2, A.shape[0])), np.empty(n, bool)
     k["_extrema"](V, faces, face_edges, slope, D, A, len(tests), idx, start, pts, keys, face, vals, keep)
     return Segments(pts[keep], keys[keep], face[keep], {a: vals[keep, :, c] for c, a in enumerate(names)})

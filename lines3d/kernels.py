@@ -10,7 +10,7 @@ import numpy as np
 from ._jit import compile_kernels
 
 _NAMES = ("_walk", "_clip", "_zero_segments", "_extrema_edge", "_extrema_count", "_extrema", "_faces_where", "_frame_fields",
-          "_sc_fields", "_view_curvature", "_vertex_faces", "_face_gradients", "_directional_gradient",
+          "_sc_fields", "_view_curvature", "_vertex_faces", "_mark_corners", "_face_gradients", "_directional_gradient",
           "_densify_count", "_densify", "_project_points")
 _PARALLEL = ("_zero_segments", "_project_points", "_extrema_count", "_extrema", "_faces_where", "_frame_fields", "_sc_fields",
              "_view_curvature", "_face_gradients", "_directional_gradient", "_densify_count", "_densify")
@@ -77,6 +77,15 @@ def _vertex_faces(F, n, offsets, faces):
             v = F[t, k]
             faces[fill[v]] = t
             fill[v] += 1
+
+
+def _mark_corners(F, faces, out):
+    """out[v] = True for each corner v of the faces where faces (m,) is True (out comes zeroed)."""
+    for t in range(F.shape[0]):
+        if faces[t]:
+            out[F[t, 0]] = True
+            out[F[t, 1]] = True
+            out[F[t, 2]] = True
 
 
 def _face_gradients(V, F, f, mark, G):
@@ -148,11 +157,11 @@ def _extrema_count(V, F, slope, D, faces, count):
 def _extrema(V, F, FE, slope, D, A, tests, faces, start, out_pts, out_keys, out_face, out_attr, keep):
     """Maxima crossings on the sides of ``faces`` (see isolines.extrema_crossings).
 
-    A : (n, a) per-vertex attributes to interpolate, its last ``tests`` columns the tests that cut
+    A : (a, n) per-vertex attributes to interpolate, its last ``tests`` rows the tests that cut
     the segments (:func:`_clip`; keep says what is left). Face faces[q] writes its segments from
     start[q] on (the exclusive prefix sum of :func:`_extrema_count`).
     """
-    na = A.shape[1]
+    na = A.shape[0]
     for q in prange(faces.shape[0]):
         t = faces[q]
         s = start[q]
@@ -172,7 +181,7 @@ def _extrema(V, F, FE, slope, D, A, tests, faces, start, out_pts, out_keys, out_
                 for c in range(3):
                     px[k, c] = V[i, c] + lam * (V[j, c] - V[i, c])
                 for c in range(na):
-                    pa[k, c] = A[i, c] + lam * (A[j, c] - A[i, c])
+                    pa[k, c] = A[c, i] + lam * (A[c, j] - A[c, i])
         if start[q + 1] - s == 1:
             e = 0
             for k in range(3):
@@ -204,7 +213,7 @@ def _faces_where(F, f, G, need_all_positive, out):
 
     - f changes sign over face t (f >= 0 counts as positive), or, with ``need_all_positive``,
       f > 0 at all three corners (f of length 0: no condition); and
-    - every test column of G (n, k) is > 0 at one corner at least.
+    - every test row of G (k, n) is > 0 at one corner at least.
     """
     has_f = f.shape[0] > 0
     for t in prange(F.shape[0]):
@@ -216,10 +225,10 @@ def _faces_where(F, f, G, need_all_positive, out):
             else:
                 pa, pb, pc = f[a] >= 0, f[b] >= 0, f[c] >= 0
                 ok = not (pa == pb and pb == pc)
-        for j in range(G.shape[1]):
+        for j in range(G.shape[0]):
             if not ok:
                 break
-            ok = G[a, j] > 0 or G[b, j] > 0 or G[c, j] > 0
+            ok = G[j, a] > 0 or G[j, b] > 0 or G[j, c] > 0
         out[t] = ok
 
 
@@ -261,7 +270,7 @@ def _clip(pts, vals, keys, s, tests):
 def _zero_segments(V, F, FE, f, A, tests, faces, pts, keys, vals, keep):
     """The zero-set segment of f in each face faces[q] (f changes sign there), endpoints computed
     from the lower to the higher vertex index of their edge (so both faces of an edge agree
-    bitwise), attributes A (n, a) interpolated, then cut by the last ``tests`` columns of A
+    bitwise), attributes A (a, n) interpolated, then cut by the last ``tests`` rows of A
     (see :func:`_clip`). keep[q] says whether anything is left."""
     for q in prange(faces.shape[0]):
         t = faces[q]
@@ -275,8 +284,8 @@ def _zero_segments(V, F, FE, f, A, tests, faces, pts, keys, vals, keep):
             lam = f[i] / (f[i] - f[j])
             for c in range(3):
                 pts[q, e, c] = V[i, c] + lam * (V[j, c] - V[i, c])
-            for c in range(A.shape[1]):
-                vals[q, e, c] = A[i, c] + lam * (A[j, c] - A[i, c])
+            for c in range(A.shape[0]):
+                vals[q, e, c] = A[c, i] + lam * (A[c, j] - A[c, i])
             keys[q, e] = FE[t, side]
         keep[q] = _clip(pts, vals, keys, q, tests)
 
@@ -300,16 +309,20 @@ def _frame_fields(P, N, e1, e2, k1, k2, eye, forward, perspective, view, ndotv, 
         kr[i] = k1[i] * a * a + k2[i] * b * b
 
 
-def _sc_fields(k1, k2, C, u, w2, ndotv, num, den):
-    """num, den of tan(theta) D_w kr = num / den (see ViewFields.sc_test), per vertex."""
+def _sc_fields(k1, k2, C, u, w2, ndotv, threshold, fade, test, strength):
+    """Suggestive-contour test num - den * threshold and strength num / (num + den * fade) in [0, 1],
+    per vertex, for tan(theta) D_w kr = num / den (see ViewFields.sc_test)."""
     for i in prange(k1.shape[0]):
         a, b = u[i], w2[i]
         s2 = a * a + b * b
         cw = ((C[i, 0] * a + 3.0 * C[i, 1] * b) * a + 3.0 * C[i, 2] * b * b) * a + C[i, 3] * (b * b * b)
         tau = (k2[i] - k1[i]) * a * b
         tau2_s2 = tau * tau / s2 if s2 > 0.0 else 0.0
-        num[i] = cw - 2.0 * tau2_s2 * ndotv[i]
-        den[i] = ndotv[i] * s2
+        num = cw - 2.0 * tau2_s2 * ndotv[i]
+        den = ndotv[i] * s2
+        test[i] = num - den * threshold
+        total = num + den * fade
+        strength[i] = min(num / total, 1.0) if num > 0.0 and total > 0.0 else 0.0
 
 
 def _project_points(P, eye, rot, perspective, focal, cx, cy, px, z):

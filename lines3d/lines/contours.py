@@ -15,8 +15,8 @@ def contours(fields):
     first part, vertex ids (offset past the smooth edges) for the second.
     """
     s = fields.surface
-    smooth = zero_crossings(s.vertices, s.faces, s.face_edges, fields.ndotv, g=fields.kr_sin2,
-                            attrs={"strength": np.ones(len(s.vertices))})
+    smooth = zero_crossings(s.vertices, s.faces, s.face_edges, fields.ndotv, g=fields.kr_sin2)
+    smooth.attrs["strength"] = np.ones((len(smooth), 2))
     m = fields.mesh
     crease = np.flatnonzero(m.crease_edges(fields.options["crease_angle"]) & (m.edge_faces[:, 1] >= 0))
     f1, f2 = m.edge_faces[crease, 0], m.edge_faces[crease, 1]

@@ -12,15 +12,10 @@ def suggestive_contours(fields):
     """kr = 0 where D_w kr > 0 (DeCarlo et al. 2003), on front faces.
 
     Test: tan(theta) D_w kr > sc_threshold / fs^2 (rtsc default 0.01). Strength
-    fades as num / (num + den * 0.03 / fs^2) (DeCarlo et al. 2004).
+    fades in over [0, 0.03 / fs^2] (DeCarlo et al. 2004); see ViewFields.sc_test.
     """
-    s, c = fields.surface, fields.curvature
-    num, den = fields.sc_test
-    fs2 = c.feature_size ** 2
-    test = num - den * fields.options["sc_threshold"] / fs2
-    total = num + den * 0.03 / fs2
-    fade = np.divide(num, total, out=np.zeros_like(num), where=(num > 0) & (total > 0))
-    strength = np.clip(fade, 0.0, 1.0)
+    s = fields.surface
+    test, strength = fields.sc_test
     # the test, and front-facing parts only (n.v > 0)
     return zero_crossings(s.vertices, s.faces, s.face_edges, fields.kr_sin2, g=(test, fields.ndotv),
                           attrs={"strength": strength})
@@ -59,11 +54,10 @@ def apparent_ridges(fields):
     q2 = q1 * q1
     test = q2 - threshold
     # only faces where the test holds at a corner can keep a segment: the derivative is needed at
-    # their vertices only
+    # their corners only
     ok = candidate_faces(s.faces, g=test)
-    near = np.zeros(len(q1), bool)
-    near[s.faces[ok]] = True
-    dq1 = fields.directional_gradient(q1, t1, near) * stretch
-    strength = np.clip(np.divide(test, q2, out=np.zeros_like(q2), where=test > 0), 0.0, 1.0)
+    dq1 = fields.directional_gradient(q1, t1, fields.corners_of(ok)) * stretch
+    with np.errstate(divide="ignore"):
+        strength = np.clip(1.0 - threshold / q2, 0.0, 1.0)  # (q2 - t) / q2 where q2 > t, else 0
     return extrema_crossings(s.vertices, s.faces, s.face_edges, dq1, t1, g=test,
                              attrs={"strength": strength}, face_mask=ok)
