@@ -278,7 +278,7 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
     if visibility:
         from .visibility import DepthBuffer
 
-        depth = DepthBuffer.render(camera, mesh.vertices, mesh.faces)
+        depth = DepthBuffer.of_mesh(camera, mesh)
     layers = {}
     for name in names:
         layers[name] = _layer(_chained(name, table[name], fields, mesh, opts), camera, depth, opts)

@@ -43,9 +43,9 @@ UNIT_PIXELS = 1e-3
 # The kernels below are plain Python until _kernels() replaces each module global by its numba
 # compilation (lines3d._jit). Calls between them resolve through these globals, which keeps them
 # cacheable (nested closures would get a new cache key in every process).
-_KERNEL_NAMES = ("_project", "_canonical", "_triangle", "_rasterize_range", "_rasterize", "_visible")
+_KERNEL_NAMES = ("_project", "_canonical", "_triangle", "_rasterize_range", "_rasterize", "_visible", "_reach")
 _INLINE = ("_project", "_canonical", "_triangle")
-_PARALLEL = ("_rasterize", "_visible")
+_PARALLEL = ("_rasterize", "_visible", "_reach")
 #: The faces are rasterized in this many chunks, in parallel, each into its own buffer, merged in
 #: chunk order: the result does not depend on the number of threads.
 CHUNKS = 2
@@ -230,6 +230,33 @@ def _visible(points, eye, rot, near, perspective, focal, cx, cy, reach, out):
         out[k] = z <= reach[int(v), int(u)]
 
 
+def _reach(depth, slope, perspective, slope_factor, unit, radius, out):
+    """out = max over the (2 radius + 1)^2 neighbourhood, clipped to the image, of
+    depth + slope_factor * slope + unit * footprint (+inf at empty pixels), footprint = depth
+    (perspective) or 1 (orthographic). Separable: rows, then columns."""
+    height, width = depth.shape
+    tmp = np.empty((height, width))
+    for i in prange(height):
+        for j in range(width):
+            d = depth[i, j]
+            tmp[i, j] = d + slope_factor * slope[i, j] + unit * (d if perspective else 1.0) if d < np.inf \
+                else np.inf
+        for j in range(width):  # row max, written to out
+            m = tmp[i, j]
+            for k in range(max(j - radius, 0), min(j + radius, width - 1) + 1):
+                m = max(m, tmp[i, k])
+            out[i, j] = m
+    for i in prange(height):  # column max of the row maxima, back into tmp
+        for j in range(width):
+            m = out[i, j]
+            for k in range(max(i - radius, 0), min(i + radius, height - 1) + 1):
+                m = max(m, out[k, j])
+            tmp[i, j] = m
+    for i in prange(height):
+        for j in range(width):
+            out[i, j] = tmp[i, j]
+
+
 def _as_points(points, name="points"):
     try:
         p = np.asarray(points, dtype=np.float64)
@@ -332,6 +359,17 @@ class DepthBuffer:
         """
         _check_camera(camera)
         V, F = _check_mesh(vertices, faces)
+        return cls._rasterized(camera, V, F)
+
+    @classmethod
+    def of_mesh(cls, camera, mesh):
+        """Rasterize a :class:`~lines3d.mesh.Mesh` (validated already, so not checked again)."""
+        _check_camera(camera)
+        return cls._rasterized(camera, np.ascontiguousarray(mesh.vertices, dtype=np.float64),
+                               np.ascontiguousarray(mesh.faces, dtype=np.int64))
+
+    @classmethod
+    def _rasterized(cls, camera, V, F):
         shape = (camera.height, camera.width)
         depth = np.full(shape, 0.0 if camera.perspective else -np.inf)
         slope = np.zeros(shape)
@@ -454,19 +492,9 @@ class DepthBuffer:
         if self._reach is not None and self._reach[0] == params:
             return self._reach[1]
         unit = params[2] * UNIT_PIXELS / float(self.camera.focal)  # world units at depth 1, or flat
-        covered = np.isfinite(self.depth)
-        footprint = np.where(covered, self.depth, 0.0) if self.camera.perspective else 1.0
-        out = np.where(covered, self.depth + slope_factor * self.slope + unit * footprint, np.inf)
-        for axis in (0, 1):  # separable max filter, clipped to the image
-            src, out = out, out.copy()
-            for shift in range(1, params[0] + 1):
-                if shift >= src.shape[axis]:
-                    break
-                lo = [slice(None)] * 2
-                hi = [slice(None)] * 2
-                lo[axis], hi[axis] = slice(None, -shift), slice(shift, None)
-                np.maximum(out[tuple(lo)], src[tuple(hi)], out=out[tuple(lo)])
-                np.maximum(out[tuple(hi)], src[tuple(lo)], out=out[tuple(hi)])
+        out = np.empty_like(self.depth)
+        _kernels()
+        _reach(self.depth, self.slope, self.camera.perspective, params[1], unit, params[0], out)
         out.flags.writeable = False
         self._reach = (params, out)
         return out
