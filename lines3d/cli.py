@@ -303,7 +303,11 @@ class _Progress:
                 from tqdm import tqdm
             except ImportError:
                 return
+            import shutil
+
+            size = shutil.get_terminal_size((80, 24))  # a pty of size 0 x 0 (tqdm would hide the bar): 80 x 24
             self.bar = tqdm(total=self.STAGES * jobs, unit="step", file=sys.stderr, leave=False,
+                            ncols=min(size.columns, 100), nrows=size.lines,
                             bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}]")
             self._pending = 0
 

@@ -60,6 +60,7 @@ def files(tmp_path_factory):
     (d / "empty.obj").write_bytes(b"")
     (d / "folder.obj").mkdir()
     (d / "mesh.abc").write_text("v 0 0 0\n")
+    (d / "red.toml").write_text('preset = "plotter"\n[kinds.contours]\ncolor = "#ff0000"\nwidth = "0.5mm"\n')
     return d
 
 
@@ -87,6 +88,19 @@ SUCCESS = {
     "file-options": (lambda out, files: ["draw", files / "good.off", "-o", out, "--lines", "contours,boundaries",
                                          "--ortho", "--size", "300x200", "--hidden", "--eye", "0.5,2,4",
                                          "--target", "0,0,0", "--up", "0,1,0", "--crease-angle", "30"], "o.svg"),
+    "png": (lambda out, files: ["draw", "--example", "vase", "-o", out, "--size", "320x240"], "out.png"),
+    "png-a5": (lambda out, files: ["draw", "--example", "vase", "-o", out, "--page", "A5", "--png-scale", "0.5"],
+               "out.png"),
+    "json": (lambda out, files: ["draw", "--example", "vase", "-o", out, "--hidden"], "out.json"),
+    "plotter-a4": (lambda out, files: ["draw", "--example", "vase", "-o", out, "--style", "plotter", "--page", "A4",
+                                       "--orientation", "landscape", "--margin", "20mm", "--merge-kinds",
+                                       "--title", "a <vase>"], "out.svg"),
+    "raw": (lambda out, files: ["draw", "--example", "vase", "-o", out, "--simplify", "0", "--merge-tolerance", "0",
+                                "--dedupe-tolerance", "0", "--no-order", "--min-length", "0"], "out.svg"),
+    "style-file": (lambda out, files: ["draw", "--example", "vase", "-o", out, "--style", files / "red.toml"],
+                   "out.svg"),
+    "dir-json": (lambda out, files: ["draw", files / "good.off", files / "good.obj", "-o", f"{out.parent}/",
+                                     "--format", "json"], "good.off.json"),
 }
 
 
@@ -129,8 +143,18 @@ BAD_OPTIONS = {
     "crease-negative": ["--crease-angle", "-5"],
     "crease-nan": ["--crease-angle", "nan"],
     "unknown-option": ["--colour", "red"],
+    "style-unknown": ["--style", "nope"],
+    "style-file-missing": ["--style", "missing.toml"],
+    "page-junk": ["--page", "B7x"],
+    "orientation-junk": ["--page", "A4", "--orientation", "sideways"],
+    "margin-junk": ["--page", "A4", "--margin", "wide"],
+    "margin-too-big": ["--page", "A6", "--margin", "60mm"],
+    "simplify-negative": ["--simplify", "-1"],
+    "merge-nan": ["--merge-tolerance", "nan"],
+    "png-scale-0": ["--png-scale", "0"],
+    "format-pdf": ["--format", "pdf"],
 }
-BAD_OUTPUTS = {"txt": ".txt", "double": ".svg.bak", "none": ""}
+BAD_OUTPUTS = {"txt": ".txt", "double": ".svg.bak", "none": "", "pdf": ".pdf"}
 
 
 def _cases(files):
@@ -209,3 +233,142 @@ def test_usage_errors(tmp_path, args):
     assert r.returncode == 2, (r.returncode, r.stderr)
     assert "Traceback" not in r.stderr and len(r.stderr.splitlines()) == 1, r.stderr
     assert os.listdir(tmp_path) == []
+
+
+# --- output formats and style/page/stroke options ---------------------------------------------------------
+def _layers(path):
+    root = ET.parse(path).getroot()
+    return root, [g for g in root if g.get(INK + "groupmode") == "layer"]
+
+
+def _points(root):
+    import re
+
+    pts = [np.array([float(v) for v in re.split(r"[\s,]+", e.get("points").strip())]).reshape(-1, 2)
+           for e in root.iter() if e.tag in (SVG + "polyline", SVG + "polygon")]
+    return np.concatenate(pts) if pts else np.zeros((0, 2))
+
+
+def test_png_output_decodes_at_the_image_or_page_size(batch):
+    from PIL import Image
+
+    for name, size in (("ok:png", (320, 240)), ("ok:png-a5", (280, 397))):  # A5 at 96 dpi / 2: 279.7 x 396.9
+        out, (r,) = batch[name]
+        assert r.returncode == 0 and r.stderr == "", r.stderr
+        img = Image.open(out)
+        assert img.format == "PNG" and img.size == size, (name, img.size)
+        a = np.asarray(img.convert("L"))
+        assert a[0, 0] == 255 and a.min() < 80, "white paper with dark lines"
+        assert os.listdir(out.parent) == [out.name]
+
+
+def test_json_output_has_every_layer_and_validates(batch):
+    import json
+
+    from lines3d.jsonio import schema
+
+    out, (r,) = batch["ok:json"]
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    doc = json.loads(out.read_text())
+    assert [(L["kind"], L["hidden"]) for L in doc["layers"]] == \
+        [(k, h) for h in (True, False) for k in ("contours", "creases", "boundaries")]
+    assert doc["command"] == "lines3d draw --example vase --format json --hidden"
+    jsonschema = pytest.importorskip("jsonschema")
+    jsonschema.validate(doc, schema())
+
+
+def test_directory_output_with_a_format(batch):
+    out, (r,) = batch["ok:dir-json"]
+    assert r.returncode == 0, r.stderr
+    assert sorted(os.listdir(out.parent)) == ["good.obj.json", "good.off.json"]
+
+
+def test_plotter_preset_on_a_landscape_a4_page_inside_the_margins(batch):
+    out, (r,) = batch["ok:plotter-a4"]
+    assert r.returncode == 0, r.stderr
+    root, layers = _layers(out)
+    assert (root.get("width"), root.get("height"), root.get("viewBox")) == ("297mm", "210mm", "0 0 1122.5 793.7")
+    assert [g.get(INK + "label") for g in layers] == ["lines"], "--merge-kinds: one layer"
+    assert layers[0].get("stroke") == "#000000" and layers[0].get("stroke-width") == "1.13"  # 0.3 mm
+    xy = _points(root)
+    m = 20 * 96 / 25.4
+    assert xy.min(0).min() >= m - 1e-6 and (xy.max(0) <= np.array([1122.5, 793.7]) - m + 1e-6).all()
+    assert root.find(SVG + "title").text == "a <vase>"
+    desc = root.find(SVG + "desc").text
+    assert ("command: lines3d draw --example vase --style plotter --page A4 --orientation landscape --margin 20mm "
+            "--title 'a <vase>' --merge-kinds\n") in desc, "non-default options, in --help order, quoted for a shell"
+    assert '"page": "A4"' in desc and '"margin": "20mm"' in desc and '"merge_kinds": true' in desc
+
+
+def test_stroke_options_change_the_strokes(batch):
+    (raw, _), (default, _) = batch["ok:raw"], batch["ok:vase"]
+    raw_root, raw_layers = _layers(raw)
+    def_root, def_layers = _layers(default)
+    n_raw = sum(len(g) for g in raw_layers)
+    n_def = sum(len(g) for g in def_layers)
+    assert n_raw > n_def, "without merging and deduplication there are more strokes"
+    assert len(_points(raw_root)) > 1.5 * len(_points(def_root)), "without simplification, more points"
+
+
+def test_style_file_colours_a_kind(batch):
+    out, (r,) = batch["ok:style-file"]
+    assert r.returncode == 0, r.stderr
+    _, layers = _layers(out)
+    by = {g.get(INK + "label"): g for g in layers}
+    assert by["contours"].get("stroke") == "#ff0000" and by["contours"].get("stroke-width") == "1.89"
+    assert by["creases"].get("stroke") == "#000000" and by["creases"].get("stroke-width") == "1.13"
+
+
+def test_help_lists_every_option_with_its_default(tmp_path):
+    from lines3d.cli import build_parser
+
+    r = run("draw", "--help", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    text = " ".join(r.stdout.split())
+    draw = build_parser()._subparsers._group_actions[0].choices["draw"]
+    for action in draw._actions:
+        if not action.option_strings or action.dest in ("help", "output"):
+            continue
+        flag = max(action.option_strings, key=len)
+        assert flag in text, flag
+        after = text[text.index(flag + " ") if flag + " " in text else text.index(flag):]
+        assert "(default: " in after.split(" --")[0] + " --", f"{flag} shows no default"
+    for kind in ("contours", "suggestive_contours", "apparent_ridges", "ridges", "valleys", "creases", "boundaries"):
+        assert kind in text
+
+
+def test_progress_bar_only_on_a_terminal(tmp_path):
+    import pty
+    import select
+
+    master, slave = pty.openpty()
+    import fcntl
+    import struct
+    import termios
+
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 80, 0, 0))  # a terminal of 80 x 24
+    try:
+        p = subprocess.Popen([sys.executable, "-m", "lines3d", "draw", "--example", "vase", "-o", tmp_path / "a.svg"],
+                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=slave, env=_env())
+        os.close(slave)
+        seen = b""
+        while True:
+            ready, _, _ = select.select([master], [], [], 120)
+            if not ready:
+                break
+            try:
+                chunk = os.read(master, 4096)
+            except OSError:
+                break
+            if not chunk:
+                break
+            seen += chunk
+        p.wait(timeout=120)
+    finally:
+        os.close(master)
+    assert p.returncode == 0
+    assert b"vase: drawing" in seen and b"3/3" in seen, seen[-300:]
+    r = run("draw", "--example", "vase", "-o", tmp_path / "b.svg", cwd=tmp_path)
+    assert r.returncode == 0 and r.stderr == "", "no bar when stderr is not a terminal"
+    r = run("draw", "--example", "vase", "-o", tmp_path / "c.svg", "--no-progress", cwd=tmp_path)
+    assert (tmp_path / "a.svg").read_bytes() == (tmp_path / "b.svg").read_bytes() == (tmp_path / "c.svg").read_bytes()
