@@ -27,6 +27,7 @@ from .errors import MeshError, OptionError
 __all__ = [
     "corner_areas",
     "principal_curvature",
+    "libigl_input",
     "curvature_derivative",
     "smooth_curvature",
     "feature_size",
@@ -39,6 +40,22 @@ FEATURE_SIZE_SAMPLES = 10_000
 
 MAX_SMOOTHING_STEPS = 200
 """Cap on the diffusion steps of ``smooth_curvature``: it takes about ``2 (sigma / h)^2``."""
+
+LIBIGL_SLIVER_AREA = 1e-8
+"""Faces with less area than this times the squared mean edge length are not given to libigl."""
+
+LIBIGL_FOLD = 1e-3
+"""Normals that cancel to this fraction of their sum's length make a fold vertex (see ``libigl_input``)."""
+
+
+def _rotation(axis, angle):
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+#: A fixed rotation with no axis-aligned row or column (about (1, 2, 3) by 1 radian).
+_TURN = _rotation((1.0, 2.0, 3.0), 1.0)
 
 
 # --------------------------------------------------------------------------------------
@@ -77,10 +94,11 @@ def corner_areas(V, F):
 def principal_curvature(V, F, N):
     """Principal curvatures and directions per vertex (libigl quadric fit, radius 2).
 
-    libigl measures signs against its own fitting normal, which follows the face
-    winding: the result is re-signed per vertex to agree with ``N`` and its frame is
-    rotated into the tangent plane of ``N``. Vertices libigl reports as bad (or gives
-    non-finite or direction-less values, or zeros next to a degenerate face) get the
+    libigl is only ever given the sanitized copy of :func:`libigl_input` (libigl crashes
+    the process on some inputs; see there). libigl measures signs against its own fitting
+    normal, which follows the face winding: the result is re-signed per vertex to agree
+    with ``N`` and its frame is rotated into the tangent plane of ``N``. Vertices libigl
+    reports as bad or leaves out (or gives non-finite or direction-less values) get the
     average tensor of their valid neighbours, repeatedly; those no valid vertex reaches
     (isolated vertices, degenerate islands) get zero curvature and an arbitrary tangent
     frame.
@@ -99,21 +117,137 @@ def principal_curvature(V, F, N):
     e1, e2 : (n, 3) float
         Unit principal directions, orthogonal to ``N``, with ``e1 x e2 = N``.
     """
-    import igl
-
     V, F, N = _check_mesh(V, F, N)
-    V, F, N = (np.ascontiguousarray(a) for a in (V, F, N))
-    d1, d2, pv1, pv2, bad = igl.principal_curvature(V, F, radius=2)
-    _compile()
-    winding, degenerate = np.zeros_like(V), np.zeros(len(V), bool)
-    _winding_normals(V, F, winding, degenerate)
-    T = np.empty((len(V), 6))
-    valid = np.empty(len(V), bool)
-    _libigl_tensors(d1, d2, pv1, pv2, N, winding, degenerate, T, valid)
-    valid[np.asarray(bad, dtype=np.int64)] = False
+    U, G, M, idx, size = _libigl_input(V, F, N)
+    n = len(V)
+    T = np.zeros((n, 6))  # ambient tensors in the turned, unit-size frame of U
+    valid = np.zeros(n, bool)
+    if len(G):
+        import igl
+
+        d1, d2, pv1, pv2, bad = igl.principal_curvature(U, G, radius=2)
+        k = len(U)
+        winding, degenerate = np.zeros_like(U), np.zeros(k, bool)
+        _winding_normals(U, G, winding, degenerate)
+        Tk, ok = np.empty((k, 6)), np.empty(k, bool)
+        _libigl_tensors(d1, d2, pv1, pv2, M, winding, degenerate, Tk, ok)
+        ok[np.asarray(bad, dtype=np.int64)] = False
+        T[idx], valid[idx] = Tk, ok
     if not valid.all():
         T = _fill_from_neighbours(F, T, valid)
-    return _principal_frame(T, N)
+    k1, k2, e1, e2 = _principal_frame(T, N @ _TURN.T)
+    return k1 / size, k2 / size, e1 @ _TURN, e2 @ _TURN
+
+
+def libigl_input(V, F, N):
+    """The copy of a mesh that lines3d gives ``igl.principal_curvature``: every call goes through here.
+
+    libigl 2.6's fit crashes the process (a segfault, not every time: it reads an
+    uninitialised index) when a vertex's area-weighted normal is exactly zero -- all its
+    faces have zero area, or opposite windings cancel (flat patches wound both ways,
+    coincident faces folded onto each other, fins) -- and that vertex is in the 2-ring
+    of a vertex with at least 6 vertices in its 2-ring; the same happens when the normals
+    of such a 2-ring sum to zero. Squares of coordinates beyond ~1e150 (or below ~1e-150)
+    overflow (underflow) to the same effect. So the copy is:
+
+    - centred, scaled to unit size (bounding-box diagonal of the referenced vertices) and
+      turned by a fixed generic rotation ``_TURN`` (no axis-aligned normal or edge, where
+      float sums cancel exactly);
+    - without sliver faces (area below ``LIBIGL_SLIVER_AREA`` times the squared mean edge
+      length): they carry no curvature;
+    - wound to agree with ``N`` (each face with the sum of its corners' normals), so that
+      libigl's vertex normals follow ``N`` instead of cancelling;
+    - without the faces of fold vertices, repeatedly: a vertex whose face normals cancel
+      (``|sum of area vectors| <= LIBIGL_FOLD * sum of areas``) or, with at least 6
+      vertices in its 2-ring, whose 2-ring normals cancel (a sum shorter than
+      ``LIBIGL_FOLD`` times their number);
+    - compacted to the vertices the remaining faces use.
+
+    Returns
+    -------
+    U : (k, 3) float
+        Turned, unit-size positions of the vertices kept.
+    G : (g, 3) int64
+        Faces into ``U``.
+    M : (k, 3) float
+        ``N`` of those vertices, turned.
+    idx : (k,) int
+        The vertex of ``V`` of each row of ``U``.
+    size : float
+        The scale divided out: curvatures of ``U`` are ``size`` times those of ``V``.
+    """
+    return _libigl_input(*_check_mesh(V, F, N))
+
+
+def _libigl_input(V, F, N):
+    n = len(V)
+    used = np.zeros(n, bool)
+    used[F.reshape(-1)] = True
+    if not used.any():
+        return np.empty((0, 3)), np.empty((0, 3), np.int64), np.empty((0, 3)), np.empty(0, np.int64), 1.0
+    P = V[used]
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    big = float(np.abs(hi - lo).max())  # the norm of (hi - lo) / big cannot overflow
+    size = big * float(np.linalg.norm((hi - lo) / big)) if big > 0 else 1.0
+    U = ((V - (0.5 * lo + 0.5 * hi)) / size) @ _TURN.T
+    M = N @ _TURN.T
+    p = U[F]
+    area_vec = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # twice the area, along the winding normal
+    area2 = np.linalg.norm(area_vec, axis=1)
+    h = float(np.linalg.norm(np.concatenate([p[:, 1] - p[:, 0], p[:, 2] - p[:, 1], p[:, 0] - p[:, 2]]),
+                             axis=1).mean())
+    good = area2 > 2 * LIBIGL_SLIVER_AREA * h * h
+    flip = np.einsum("ij,ij->i", area_vec, M[F[:, 0]] + M[F[:, 1]] + M[F[:, 2]]) < 0
+    area_vec[flip] *= -1
+    G = np.where(flip[:, None], F[:, ::-1], F)
+    while good.any():
+        drop = _fold_vertices(G[good], area_vec[good], area2[good], n)
+        if not drop.any():
+            break
+        good &= ~drop[G].any(axis=1)
+    G = G[good]
+    keep = np.zeros(n, bool)
+    keep[G.reshape(-1)] = True
+    idx = np.flatnonzero(keep)
+    local = np.full(n, -1, np.int64)
+    local[idx] = np.arange(len(idx))
+    return (np.ascontiguousarray(U[idx]), np.ascontiguousarray(local[G]), np.ascontiguousarray(M[idx]),
+            idx, size)
+
+
+def _fold_vertices(G, area_vec, area2, n):
+    """(n,) bool: vertices of faces ``G`` where libigl's fit could crash (see :func:`libigl_input`).
+
+    A 2-ring is only summed, exactly, for vertices near a sharp turn of the normals: where
+    neighbouring normals are all within 40 degrees, every vertex of a 2-ring is within 80
+    degrees of its centre's normal and the sum cannot vanish.
+    """
+    corner = G.reshape(-1)
+    acc = np.stack([np.bincount(corner, np.repeat(area_vec[:, c], 3), minlength=n) for c in range(3)], axis=1)
+    total = np.bincount(corner, np.repeat(area2, 3), minlength=n)
+    length = np.linalg.norm(acc, axis=1)
+    fold = (total > 0) & (length <= LIBIGL_FOLD * total)
+    if fold.any():
+        return fold
+    nrm = acc / np.where(length > 0, length, 1.0)[:, None]
+    a, b = corner, np.roll(G, -1, axis=1).reshape(-1)
+    sharp = np.einsum("ij,ij->i", nrm[a], nrm[b]) < np.cos(np.radians(40))
+    if not sharp.any():
+        return fold
+    at = np.zeros(n, bool)
+    at[a[sharp]] = at[b[sharp]] = True
+    near = at.copy()
+    near[a[at[b]]] = near[b[at[a]]] = True  # ... and their neighbours
+    from scipy.sparse import coo_matrix, identity
+
+    A = coo_matrix((np.ones(2 * len(a), np.int8), (np.r_[a, b], np.r_[b, a])), shape=(n, n)).tocsr()
+    A = ((A + identity(n, dtype=np.int8, format="csr")) > 0).astype(np.float64)
+    rows = np.flatnonzero(near)
+    ring = (A[rows] @ A) > 0  # 2-rings, as sets
+    count = np.asarray(ring.sum(axis=1)).reshape(-1)
+    S = np.linalg.norm(ring.astype(np.float64) @ nrm, axis=1)
+    fold[rows[(count >= 6) & (S <= LIBIGL_FOLD * count)]] = True
+    return fold
 
 
 def curvature_derivative(V, F, N, k1, k2, e1, e2, corner_areas=None):
@@ -371,6 +505,9 @@ def _check_mesh(V, F, N=None):
     if F.ndim != 2 or F.shape[1] != 3 or not (np.issubdtype(F.dtype, np.integer) or F.size == 0):
         raise MeshError(f"faces must be (m, 3) integers, got {F.shape} {F.dtype}")
     F = np.ascontiguousarray(F, dtype=np.int64)
+    if not np.isfinite(V).all():
+        row = int(np.argwhere(~np.isfinite(V))[0, 0])
+        raise MeshError(f"vertex coordinates must be finite, vertex {row} is {V[row].tolist()}")
     if len(F) and (F.min() < 0 or F.max() >= len(V)):
         raise MeshError(f"face indices must lie in [0, {len(V)}), got [{F.min()}, {F.max()}]")
     V = np.ascontiguousarray(V)
@@ -448,7 +585,8 @@ def _compile():
 
             prange = numba.prange
             for name, parallel in _KERNELS:
-                globals()[name] = numba.njit(cache=True, parallel=parallel, nogil=True)(globals()[name])
+                jit = numba.njit(cache=True, parallel=parallel, nogil=True, error_model="numpy")
+                globals()[name] = jit(globals()[name])
             _COMPILED = True
 
 

@@ -121,13 +121,12 @@ class Curvature:
 
     @classmethod
     def compute(cls, surface, smoothing):
-        """Curvature of ``surface``, computed on a copy moved to the origin, scaled to unit size
-        and turned by a fixed rotation (``_TURN``).
+        """Curvature of ``surface``, computed on a copy moved to the origin and scaled to unit size.
 
-        libigl's fit has absolute tolerances: below a size of about 1e-15 it returns no curvature
-        (contours vanish) and at 1e-150 it crashes the process; far from the origin it loses
-        digits. Curvature scales exactly (k as 1/s, C as 1/s^2, fs as s), so the result is
-        scaled back and does not depend on the mesh's size or position.
+        The derivative and smoothing kernels have absolute tolerances, and libigl's fit loses
+        digits far from the origin (:func:`lines3d.curvature.libigl_input` sanitizes what
+        libigl sees). Curvature scales exactly (k as 1/s, C as 1/s^2, fs as s), so the result
+        is scaled back and does not depend on the mesh's size or position.
         """
         from . import curvature as cv
 
@@ -135,11 +134,8 @@ class Curvature:
         lo, hi = V.min(axis=0), V.max(axis=0)
         size = float(np.linalg.norm(hi - lo))
         size = size if size > 0 and np.isfinite(size) else 1.0
-        # ... and turned by a fixed generic rotation: libigl segfaults (not every time) on small
-        # flat patches whose normal and edges are axis-aligned, as in CAD models and grids
-        U = (V - 0.5 * (lo + hi)) / size @ _TURN.T
-        N = N @ _TURN.T
-        k1, k2, e1, e2 = _principal_curvature(U, F, N)
+        U = (V - 0.5 * (lo + hi)) / size
+        k1, k2, e1, e2 = cv.principal_curvature(U, F, N)
         areas = cv.corner_areas(U, F)
         C = cv.curvature_derivative(U, F, N, k1, k2, e1, e2, corner_areas=areas)
         if smoothing > 0:
@@ -147,53 +143,7 @@ class Curvature:
             k1, k2, e1, e2, C = cv.smooth_curvature(U, F, N, k1, k2, e1, e2, C, sigma, corner_areas=areas)
         fs = cv.feature_size(U, k1, k2)
         Curvature.computed += 1
-        # C is expressed in each vertex's (e1, e2) frame: only the directions turn back
-        return cls(k1 / size, k2 / size, e1 @ _TURN, e2 @ _TURN, C / size ** 2, fs * size)
-
-
-def _rotation(axis, angle):
-    a = np.asarray(axis, float) / np.linalg.norm(axis)
-    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
-
-
-#: A fixed rotation with no axis-aligned row or column (about (1, 2, 3) by 1 radian).
-_TURN = _rotation((1.0, 2.0, 3.0), 1.0)
-
-
-def _principal_curvature(U, F, N):
-    """``curvature.principal_curvature`` on the faces that have an area, compacted.
-
-    libigl's fit can crash the process (a segfault, not every time) when a vertex's faces are
-    all zero-area, e.g. three triangles meeting at one vertex, one of them collinear (found by
-    the property test: raw ``igl.principal_curvature`` on that crashes within a few hundred
-    calls). Slivers carry no curvature anyway: the vertices only they use get zero curvature
-    and a tangent frame of their normal.
-    """
-    from . import curvature as cv
-
-    n = len(U)
-    p = U[F]
-    area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
-    e = np.concatenate([p[:, 1] - p[:, 0], p[:, 2] - p[:, 1], p[:, 0] - p[:, 2]])
-    h = float(np.linalg.norm(e, axis=1).mean())
-    good = area2 > 2 * SLIVER_AREA * h * h
-    if good.all():
-        return cv.principal_curvature(U, F, N)
-    k1, k2 = np.zeros(n), np.zeros(n)
-    nn = _unit(np.where(np.isfinite(N), N, 0.0))
-    nn[np.linalg.norm(nn, axis=1) < 0.5] = (0.0, 0.0, 1.0)
-    ref = np.where((np.abs(nn[:, 0]) < 0.6)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-    e1 = _unit(ref - np.einsum("ij,ij->i", ref, nn)[:, None] * nn)
-    e2 = np.cross(nn, e1)
-    if good.any():
-        used = np.zeros(n, bool)
-        used[F[good].reshape(-1)] = True
-        idx = np.flatnonzero(used)
-        local = np.full(n, -1, np.int64)
-        local[idx] = np.arange(len(idx))
-        k1[idx], k2[idx], e1[idx], e2[idx] = cv.principal_curvature(U[idx], local[F[good]], N[idx])
-    return k1, k2, e1, e2
+        return cls(k1 / size, k2 / size, e1, e2, C / size ** 2, fs * size)
 
 
 def _edge_topology(faces, with_order=False):

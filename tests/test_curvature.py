@@ -445,3 +445,100 @@ def test_import_is_light():
     env = dict(os.environ, PYTHONPATH=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     assert out.stdout.strip() == "[]"
+
+
+# ---------------------------------------------------------------------------- libigl input
+# All but the last two crash raw igl.principal_curvature (libigl 2.6.3: a segfault in 3 of 3 runs of
+# 30 calls): a vertex with an exactly zero area-weighted normal in a 2-ring of >= 6 vertices. The last
+# two (vertices libigl leaves out or reports bad) test the compaction and the filling.
+_LIBIGL_CRASHES = """
+import numpy as np
+x, y = np.meshgrid(np.arange(6.0), np.arange(6.0))
+grid = np.stack([x.ravel(), y.ravel(), 0 * x.ravel()], 1)
+a = (np.arange(5)[:, None] * 6 + np.arange(5)[None, :]).ravel()
+quads = np.concatenate([np.stack([a, a + 1, a + 7], 1), np.stack([a, a + 7, a + 6], 1)])
+flipped = quads.copy()
+flipped[::2] = flipped[::2, ::-1]
+t = (1 + 5 ** 0.5) / 2
+ico = np.array([[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t], [0, -1, -t], [0, 1, -t],
+                [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]])
+icof = np.array([[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2],
+                 [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5],
+                 [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]])
+CASES = {
+    "axis-aligned flat soup": ([[1, 3, 15], [-8, 3, 6], [19, 3, 15], [-17, 3, -12], [10, 3, 6], [1, 3, 6],
+                                [10, 3, -21]], [[3, 0, 4], [5, 1, 2], [6, 0, 1]]),
+    "flat grid wound both ways": (grid, flipped),
+    "all vertices coincide": (np.zeros((6, 3)), [[0, 1, 2], [3, 4, 5], [0, 2, 4]]),
+    "collinear faces only": ([[i, 2 * i, 0] for i in range(6)], [[0, 1, 2], [2, 3, 4], [1, 3, 5], [0, 4, 5]]),
+    "size 1e200": (ico * 1e200, icof),
+    "size 1e-200": (ico * 1e-200, icof),
+    "flat grid and its reversed copy": (grid, np.vstack([quads, quads[:, ::-1]])),
+    "isolated vertex and a lone triangle": (np.vstack([ico, [[5, 5, 5]], np.eye(3) * 3 + 4]),
+                                            np.vstack([icof, [[13, 14, 15]]])),
+    "one triangle": (np.eye(3), [[0, 1, 2]]),
+}
+"""
+
+
+def test_libigl_inputs_that_crash_it_are_sanitized():
+    """The public principal_curvature only hands libigl the sanitized copy: the inputs that crash
+    raw libigl run 30 times each, with +z or with given all-over-the-place normals (in a subprocess,
+    so a regression kills it and not the session); the results are finite, the frames unit."""
+    code = _LIBIGL_CRASHES + """
+import lines3d.curvature as cv
+for name, (V, F) in CASES.items():
+    V, F = np.asarray(V, float), np.asarray(F)
+    rng = np.random.default_rng(0)
+    for N in (np.tile([0, 0, 1.0], (len(V), 1)), rng.integers(-1, 2, V.shape).astype(float)):
+        for _ in range(15):
+            out = cv.principal_curvature(V, F, N)
+        assert all(np.isfinite(a).all() for a in out), name
+        assert np.allclose(np.linalg.norm(out[2], axis=1), 1), name
+print("ok")
+"""
+    env = dict(os.environ, PYTHONPATH=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", (r.returncode, r.stderr[-800:])
+
+
+def test_libigl_input_has_no_zero_normal_and_follows_the_given_normals():
+    ns = {}
+    exec(_LIBIGL_CRASHES, ns)
+    for name, (V, F) in ns["CASES"].items():
+        V, F = np.asarray(V, float), np.asarray(F)
+        N = np.tile([0, 0, 1.0], (len(V), 1))
+        U, G, M, idx, size = cv.libigl_input(V, F, N)
+        if not len(G):
+            assert name in ("all vertices coincide", "collinear faces only"), name
+            continue
+        c = np.cross(U[G[:, 1]] - U[G[:, 0]], U[G[:, 2]] - U[G[:, 0]])
+        acc = np.zeros_like(U)
+        for k in range(3):
+            np.add.at(acc, G[:, k], c)
+        assert np.linalg.norm(acc, axis=1).min() > 1e-3 * np.linalg.norm(c, axis=1).max(), name
+        assert np.all(np.einsum("ij,ij->i", c, M[G].sum(1)) >= -1e-9 * np.linalg.norm(c, axis=1)), name  # like N
+        assert set(np.unique(G)) == set(range(len(U))), name  # compact
+        assert np.allclose(np.linalg.norm(U.max(0) - U.min(0)), 1.0, atol=0.8), name  # unit size, turned
+        back, X = U @ cv._TURN, V[idx] / size
+        assert np.allclose(back - back.mean(0), X - X.mean(0), rtol=0, atol=1e-12), name
+    # a flat grid wound both ways: every face is kept and turned to face +z (no fold left)
+    U, G, M, idx, size = cv.libigl_input(ns["grid"], ns["flipped"], np.tile([0, 0, 1.0], (36, 1)))
+    assert len(G) == 50 and len(U) == 36
+
+
+def test_flat_grid_wound_both_ways_is_flat():
+    """Re-wound to agree with N, libigl sees a plain flat grid: zero curvature everywhere."""
+    ns = {}
+    exec(_LIBIGL_CRASHES, ns)
+    k1, k2, e1, e2 = cv.principal_curvature(ns["grid"], ns["flipped"], np.tile([0, 0, 1.0], (36, 1)))
+    assert np.abs(k1).max() < 1e-9 and np.abs(k2).max() < 1e-9
+    assert np.abs(e1[:, 2]).max() < 1e-12
+
+
+def test_kernels_use_numpy_error_model():
+    """x / 0 in a kernel gives inf or nan (then caught by isfinite tests), never ZeroDivisionError."""
+    V = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0.0]])
+    C = cv.curvature_derivative(V, np.array([[0, 1, 2]]), np.tile([0, 0, 1.0], (3, 1)), np.ones(3), np.zeros(3),
+                                np.tile([1, 0, 0.0], (3, 1)), np.tile([0, 1, 0.0], (3, 1)), corner_areas=np.ones((1, 3)))
+    assert np.all(C == 0)  # the collinear face's fit divides by zero: no weight, no exception

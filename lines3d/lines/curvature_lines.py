@@ -57,7 +57,7 @@ def apparent_ridges(fields):
     # their corners only
     ok = candidate_faces(s.faces, g=test)
     dq1 = fields.directional_gradient(q1, t1, fields.corners_of(ok)) * stretch
-    with np.errstate(divide="ignore"):
-        strength = np.clip(1.0 - threshold / q2, 0.0, 1.0)  # (q2 - t) / q2 where q2 > t, else 0
+    # (q2 - t) / q2 where q2 > t, else 0 (also for q2 = t = 0: ar_threshold 0 on a flat vertex)
+    strength = 1.0 - np.divide(threshold, q2, out=np.ones_like(q2), where=q2 > threshold)
     return extrema_crossings(s.vertices, s.faces, s.face_edges, dq1, t1, g=test,
                              attrs={"strength": strength}, face_mask=ok)
