@@ -272,7 +272,7 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
     opts = _check_options(options)
     from .fields import ViewFields
 
-    fields = ViewFields(mesh, camera, opts)
+    fields = ViewFields(mesh, camera, opts, reuse=True)
     table = _kinds()
     depth = None
     if visibility:

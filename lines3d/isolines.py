@@ -60,11 +60,21 @@ def _tests(g):
     return list(g)
 
 
-def _rows(arrays, n):
-    """(k, n) float64 stack of k per-vertex arrays (n,), one row each."""
-    if not arrays:
-        return np.zeros((0, n))
-    return np.ascontiguousarray(np.stack(arrays), dtype=np.float64)
+class _Work:
+    """Owner of this module's scratch arrays (lines3d.workspace): they never leave a call."""
+
+
+_WORK = _Work()
+
+
+def _rows(arrays, n, name):
+    """(k, n) float64 stack of k per-vertex arrays (n,), one row each, in a scratch array ``name``."""
+    from .workspace import scratch
+
+    out = scratch(_WORK, name, (len(arrays), n))
+    for r, a in enumerate(arrays):
+        out[r] = a
+    return out
 
 
 def candidate_faces(faces, f=None, g=None, all_positive=False):
@@ -77,7 +87,7 @@ def candidate_faces(faces, f=None, g=None, all_positive=False):
     n = len(f) if f is not None else (len(tests[0]) if tests else 0)
     out = np.empty(len(faces), bool)
     compiled()["_faces_where"](faces, np.zeros(0) if f is None else np.ascontiguousarray(f, dtype=np.float64),
-                               _rows(tests, n), bool(all_positive), out)
+                               _rows(tests, n, "candidate_tests"), bool(all_positive), out)
     return out
 
 
@@ -112,7 +122,7 @@ def zero_crossings(vertices, faces, face_edges, f, g=None, attrs=None, face_mask
     if face_mask is not None:
         hit &= face_mask
     idx = np.flatnonzero(hit)
-    A = _rows([attrs[a] for a in names] + tests, len(f))
+    A = _rows([attrs[a] for a in names] + tests, len(f), "zero_attrs")
     k = len(idx)
     pts, keys, vals, keep = np.empty((k, 2, 3)), np.empty((k, 2), np.int64), np.empty((k, 2, A.shape[0])), \
         np.empty(k, bool)
@@ -168,7 +178,7 @@ def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, att
         face_mask = candidate_faces(faces, g=tests) if tests else np.ones(len(faces), bool)
     idx = np.flatnonzero(face_mask)
     slope = np.ascontiguousarray(slope, dtype=np.float64)
-    A = _rows([attrs[a] for a in names] + tests, len(slope))
+    A = _rows([attrs[a] for a in names] + tests, len(slope), "extrema_attrs")
     D = np.ascontiguousarray(direction, dtype=np.float64)
     V = np.ascontiguousarray(vertices, dtype=np.float64)
     k = compiled()

@@ -167,45 +167,37 @@ def _extrema(V, F, FE, slope, D, A, tests, faces, start, out_pts, out_keys, out_
         s = start[q]
         if start[q + 1] == s:
             continue
-        px = np.empty((3, 3))
-        pa = np.empty((3, na))
-        hit = np.empty(3, np.bool_)
+        three = start[q + 1] - s == 3
+        e = 0  # crossings written so far; with three, crossing k goes to end 0 of segment s + k
         for k in range(3):
             i, j = F[t, k], F[t, (k + 1) % 3]
             if i > j:
                 i, j = j, i
-            hit[k] = _extrema_edge(V, slope, D, i, j)
-            if hit[k]:
-                ni, nj = abs(slope[i]), abs(slope[j])
-                lam = ni / (ni + nj) if ni + nj > 0 else 0.5
-                for c in range(3):
-                    px[k, c] = V[i, c] + lam * (V[j, c] - V[i, c])
-                for c in range(na):
-                    pa[k, c] = A[c, i] + lam * (A[c, j] - A[c, i])
-        if start[q + 1] - s == 1:
-            e = 0
+            if not _extrema_edge(V, slope, D, i, j):
+                continue
+            ni, nj = abs(slope[i]), abs(slope[j])
+            lam = ni / (ni + nj) if ni + nj > 0 else 0.5
+            r, end = (s + e, 0) if three else (s, e)
+            for c in range(3):
+                out_pts[r, end, c] = V[i, c] + lam * (V[j, c] - V[i, c])
+            for c in range(na):
+                out_attr[r, end, c] = A[c, i] + lam * (A[c, j] - A[c, i])
+            out_keys[r, end] = FE[t, k]
+            out_face[r] = t
+            e += 1
+        if three:  # each crossing joins the centroid of the three
+            for c in range(3):
+                m = (out_pts[s, 0, c] + out_pts[s + 1, 0, c] + out_pts[s + 2, 0, c]) / 3.0
+                for k in range(3):
+                    out_pts[s + k, 1, c] = m
+            for c in range(na):
+                m = (out_attr[s, 0, c] + out_attr[s + 1, 0, c] + out_attr[s + 2, 0, c]) / 3.0
+                for k in range(3):
+                    out_attr[s + k, 1, c] = m
             for k in range(3):
-                if hit[k]:
-                    for c in range(3):
-                        out_pts[s, e, c] = px[k, c]
-                    for c in range(na):
-                        out_attr[s, e, c] = pa[k, c]
-                    out_keys[s, e] = FE[t, k]
-                    e += 1
-            out_face[s] = t
-            keep[s] = _clip(out_pts, out_attr, out_keys, s, tests)
-        else:
-            for k in range(3):
-                for c in range(3):
-                    out_pts[s + k, 0, c] = px[k, c]
-                    out_pts[s + k, 1, c] = (px[0, c] + px[1, c] + px[2, c]) / 3.0
-                for c in range(na):
-                    out_attr[s + k, 0, c] = pa[k, c]
-                    out_attr[s + k, 1, c] = (pa[0, c] + pa[1, c] + pa[2, c]) / 3.0
-                out_keys[s + k, 0] = FE[t, k]
                 out_keys[s + k, 1] = -1
-                out_face[s + k] = t
-                keep[s + k] = _clip(out_pts, out_attr, out_keys, s + k, tests)
+        for k in range(start[q + 1] - s):
+            keep[s + k] = _clip(out_pts, out_attr, out_keys, s + k, tests)
 
 
 def _faces_where(F, f, G, need_all_positive, out):

@@ -159,16 +159,17 @@ def _rasterize_range(vs, view, faces, t0, t1, near, perspective, focal, cx, cy, 
                       poly[k + 1, 0], poly[k + 1, 1], poly[k + 1, 2], key, grad)
 
 
-def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, cy, depth, slope):
+def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, cy, depth, slope, view, vs, keys,
+               grads):
     """Rasterize faces (m, 3) over world points (n, 3) into depth and slope (both (h, w)).
 
     ``depth`` must come filled with 0 (perspective) or -inf (orthographic) and ``slope`` with 0.
+    view (n, 3), vs (n, 4), keys and grads (CHUNKS, h, w) are work arrays (any content).
     The faces are drawn in CHUNKS parallel chunks, each into its own buffer; the buffers are merged
     in chunk order, a later chunk winning only where strictly nearer, as one pass would.
     Returns the near plane used.
     """
     n = points.shape[0]
-    view = np.empty((n, 3))
     for v in prange(n):
         px, py, pz = points[v, 0] - eye[0], points[v, 1] - eye[1], points[v, 2] - eye[2]
         for k in range(3):
@@ -179,8 +180,7 @@ def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, c
             if view[v, 2] < np.inf:
                 near = max(near, view[v, 2])
         near = near_fraction * near if near > 0.0 else np.inf  # nothing in front: draw nothing
-    vs = np.empty((n, 4))  # screen x, screen y, key, 1 if usable as is (finite and z >= near)
-    for v in prange(n):
+    for v in prange(n):  # vs: screen x, screen y, key, 1 if usable as is (finite and z >= near)
         x, y, z = view[v, 0], view[v, 1], view[v, 2]
         vs[v, 0], vs[v, 1] = _project(x, y, z, perspective, focal, cx, cy)
         vs[v, 2] = 1.0 / z if perspective else -z
@@ -188,10 +188,9 @@ def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, c
         vs[v, 3] = 1.0 if finite and z >= near else (0.0 if finite else np.nan)
     height, width = depth.shape
     m = faces.shape[0]
-    keys = np.empty((CHUNKS, height, width))
-    grads = np.zeros((CHUNKS, height, width))
     for c in prange(CHUNKS):
         keys[c] = depth[0, 0]  # the empty key: 0 (perspective) or -inf (orthographic)
+        grads[c] = 0.0
         _rasterize_range(vs, view, faces, c * m // CHUNKS, (c + 1) * m // CHUNKS, near, perspective, focal, cx,
                          cy, keys[c], grads[c])
     for i in prange(height):
@@ -366,16 +365,22 @@ class DepthBuffer:
         """Rasterize a :class:`~lines3d.mesh.Mesh` (validated already, so not checked again)."""
         _check_camera(camera)
         return cls._rasterized(camera, np.ascontiguousarray(mesh.vertices, dtype=np.float64),
-                               np.ascontiguousarray(mesh.faces, dtype=np.int64))
+                               np.ascontiguousarray(mesh.faces, dtype=np.int64), owner=mesh)
 
     @classmethod
-    def _rasterized(cls, camera, V, F):
+    def _rasterized(cls, camera, V, F, owner=None):
+        """Rasterize; work arrays come from ``owner``'s scratch arrays when given (lines3d.workspace)."""
+        from .workspace import scratch
+
         shape = (camera.height, camera.width)
         depth = np.full(shape, 0.0 if camera.perspective else -np.inf)
         slope = np.zeros(shape)
+        work = [((len(V), 3), "raster_view"), ((len(V), 4), "raster_vs"), ((CHUNKS,) + shape, "raster_keys"),
+                ((CHUNKS,) + shape, "raster_grads")]
+        arrays = [np.empty(s) if owner is None else scratch(owner, name, s) for s, name in work]
         rasterize, _ = _kernels()
         near = rasterize(V, F, camera.eye, camera.rotation, NEAR_FRACTION, camera.perspective,
-                         float(camera.focal), 0.5 * camera.width, 0.5 * camera.height, depth, slope)
+                         float(camera.focal), 0.5 * camera.width, 0.5 * camera.height, depth, slope, *arrays)
         return cls(camera, depth, slope, near)
 
     def project(self, points):
