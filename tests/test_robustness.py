@@ -10,7 +10,7 @@ The default run takes about 20 s. A longer property run (3000 examples per strat
     LINES3D_LONG=1 python -m pytest tests/test_robustness.py -q
 
 Known bugs in files this test does not own can be listed in ``KNOWN_BUGS`` while a fix is
-pending: the property test then tolerates exactly those (one at present, with an xfail repro).
+pending: the property test then tolerates exactly those (none at present).
 Each bug it found has a regression test with a minimal repro at the end of the property section.
 """
 import errno
@@ -483,6 +483,25 @@ def test_several_components_and_a_single_triangle(sphere):
     assert np.all(np.min(np.abs([loop[:, 0], loop[:, 1], loop[:, 0] + loop[:, 1] - 1]), axis=0) < 1e-12)
 
 
+@pytest.mark.parametrize("direction", [(0.3, 0.4, 1.0), (0.0, 0.0, 1.0), (1.0, 0.1, 0.05)])
+def test_flat_sheet_where_curvature_fields_are_zero_over_zero(direction):
+    """A flat square (jittered within its plane, turned off the axes): k1 = k2 = 0 and kr = 0
+    everywhere, so suggestive contours (kr = 0), ridges and apparent ridges are all 0/0 cases and
+    n.v is constant. Nothing may be drawn but the boundary, one closed loop of length 8."""
+    V, F = meshes.height_field(lambda x, y: 0 * x, -1, 1, -1, 1, 12, 12)
+    rng = np.random.default_rng(4)
+    inner = np.all(np.abs(V[:, :2]) < 1 - 1e-9, axis=1)
+    V[inner, :2] += rng.uniform(-0.03, 0.03, (inner.sum(), 2))
+    R = meshes.rotation(seed=2)
+    U = V @ R.T
+    d, _ = strict_extract((U, F), lines3d.Camera.fit((U, F), direction=np.array(direction) @ R.T, width=W, height=H))
+    for kind in d.kinds:
+        if kind != "boundaries":
+            assert d.polylines(kind) == [] and d.polylines(kind, hidden=True) == [], kind
+    b = d.lines("boundaries")
+    assert len(b) == 1 and b.closed[0] and abs(_length(d.polylines("boundaries")) - 8.0) < 1e-9
+
+
 def test_camera_inside_a_closed_mesh(sphere):
     """Inside a sphere everything faces away: no contour. Inside a box room the walls' creases
     are drawn, clipped at the near plane and at the image margin."""
@@ -673,20 +692,25 @@ BASES = {
     "triangle": (np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]])),
     "mobius": meshes.mobius(12),
 }
+#: Real meshes from ../shared/meshes the property test damages (when the folder is there):
+#: suzanne (968 faces, open: eyes); in the long run also fandisk (12,946 faces, CAD creases) and
+#: cow (5,804 faces, closed), which cost ~1 s an example.
+SHARED_BASES = ("suzanne.obj",) + (("fandisk.obj", "cow.obj") if LONG else ())
 _SHARED = {}
 
 
-def _shared_base():
-    """suzanne (968 faces) from ../shared/meshes, or None when absent."""
-    if "suzanne" not in _SHARED:
+def _shared_bases():
+    """{name: (V, F)} of the SHARED_BASES found in ../shared/meshes (empty when absent)."""
+    if not _SHARED:
         from conftest import SHARED_MESHES
 
-        path = os.path.join(SHARED_MESHES, "suzanne.obj")
-        _SHARED["suzanne"] = None
-        if os.path.exists(path):
-            m = lines3d.load(path)
-            _SHARED["suzanne"] = (np.array(m.vertices), np.array(m.faces))
-    return _SHARED["suzanne"]
+        for name in SHARED_BASES:
+            path = os.path.join(SHARED_MESHES, name)
+            if os.path.exists(path):
+                m = lines3d.load(path)
+                _SHARED[name] = (np.array(m.vertices), np.array(m.faces))
+        _SHARED.setdefault(None, None)  # looked once
+    return {k: v for k, v in _SHARED.items() if k is not None}
 
 
 def _damage(V, F, ops, rng, jitter):
@@ -736,9 +760,9 @@ def _strategies():
 
     @st.composite
     def damaged(draw):
-        names = sorted(BASES) + (["suzanne"] if _shared_base() is not None else [])
-        name = draw(st.sampled_from(names))
-        V, F = _shared_base() if name == "suzanne" else BASES[name]
+        real = _shared_bases()
+        name = draw(st.sampled_from(sorted(BASES) + sorted(real)))
+        V, F = real[name] if name in real else BASES[name]
         ops = draw(st.lists(st.sampled_from(["jitter", "flip", "duplicate", "holes", "collapse", "unreferenced",
                                              "soup", "fin", "degenerate", "reverse"]), max_size=4))
         rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
@@ -837,7 +861,7 @@ def test_property_random_triangle_soups():
 
     soups = _strategies()[0]
 
-    @_settings(80)
+    @_settings(150)
     @given(soups, st.data())
     def run(mesh, data):
         _property_case(*mesh, data)
@@ -846,13 +870,14 @@ def test_property_random_triangle_soups():
 
 
 def test_property_damaged_analytic_meshes():
-    """Small analytic meshes (and suzanne from ../shared/meshes when present), damaged at random:
-    jitter, flips, duplicates, holes, collapsed vertices, soups, fins, scales 1e-6..1e6, shifts to 1e5."""
+    """Small analytic meshes and real ones (SHARED_BASES, when ../shared/meshes is present), damaged
+    at random: jitter, flips, duplicates, holes, collapsed vertices, soups, fins, scales 1e-6..1e6,
+    shifts to 1e5."""
     from hypothesis import given, strategies as st
 
     damaged = _strategies()[1]
 
-    @_settings(120)
+    @_settings(150)
     @given(damaged, st.data())
     def run(mesh, data):
         _property_case(*mesh, data)
