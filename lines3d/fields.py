@@ -28,7 +28,9 @@ class ViewFields:
         self.mesh, self.camera, self.options, self.reuse = mesh, camera, options, reuse
         self.surface = mesh.smooth_surface(options["crease_angle"])
 
-    def _empty(self, name, shape, dtype=np.float64):
+    def work(self, name, shape, dtype=np.float64):
+        """An uninitialized (shape) array for an intermediate field of this view: scratch when
+        ``reuse``, else fresh."""
         if not self.reuse:
             return np.empty(shape, dtype)
         from .workspace import scratch
@@ -42,9 +44,9 @@ class ViewFields:
 
         s, cam = self.surface, self.camera
         n = len(s.vertices)
-        view, ndotv = self._empty("view", (n, 3)), self._empty("ndotv", n)
+        view, ndotv = self.work("view", (n, 3)), self.work("ndotv", n)
         c = self.curvature
-        u, w2, kr = self._empty("u", n), self._empty("w2", n), self._empty("kr_sin2", n)
+        u, w2, kr = self.work("u", n), self.work("w2", n), self.work("kr_sin2", n)
         compiled()["_frame_fields"](s.vertices, s.normals, c.e1, c.e2, c.k1, c.k2, cam.eye, cam.forward,
                                     cam.perspective, view, ndotv, u, w2, kr)
         return view, ndotv, u, w2, kr
@@ -105,7 +107,7 @@ class ViewFields:
         u, w2 = self.frame_view
         c = self.curvature
         fs2 = c.feature_size ** 2
-        test, strength = self._empty("sc_test", len(u)), self._empty("sc_strength", len(u))
+        test, strength = self.work("sc_test", len(u)), self.work("sc_strength", len(u))
         compiled()["_sc_fields"](c.k1, c.k2, c.C, u, w2, self.ndotv, self.options["sc_threshold"] / fs2,
                                  SC_FADE / fs2, test, strength)
         return test, strength
@@ -124,7 +126,7 @@ class ViewFields:
         c = self.curvature
         u, w2 = self.frame_view
         n = len(u)
-        q1, t1, stretch = self._empty("q1", n), self._empty("t1", (n, 3)), self._empty("stretch", n)
+        q1, t1, stretch = self.work("q1", n), self.work("t1", (n, 3)), self.work("stretch", n)
         compiled()["_view_curvature"](c.k1, c.k2, c.e1, c.e2, u, w2, self.ndotv, q1, t1, stretch)
         return q1, t1, stretch
 
@@ -139,8 +141,8 @@ class ViewFields:
         s, k = self.surface, compiled()
         offsets, faces = self.vertex_faces
         where = np.ascontiguousarray(where, dtype=bool)
-        G = self._empty("face_gradients", (len(s.faces), 4))
-        out = self._empty("directional_gradient", len(s.vertices))
+        G = self.work("face_gradients", (len(s.faces), 4))
+        out = self.work("directional_gradient", len(s.vertices))
         k["_face_gradients"](s.vertices, s.faces, np.ascontiguousarray(f, dtype=np.float64), where, G)
         k["_directional_gradient"](G, np.ascontiguousarray(direction, dtype=np.float64), offsets, faces, where,
                                    out)
@@ -150,7 +152,7 @@ class ViewFields:
         """(ns,) bool: the smooth vertices that are a corner of a face where ``faces`` (m,) bool."""
         from .kernels import compiled
 
-        out = self._empty("corners", len(self.surface.vertices), bool)
+        out = self.work("corners", len(self.surface.vertices), bool)
         out[:] = False
         compiled()["_mark_corners"](self.surface.faces, np.ascontiguousarray(faces, dtype=bool), out)
         return out

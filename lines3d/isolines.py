@@ -77,15 +77,16 @@ def _rows(arrays, n, name):
     return out
 
 
-def candidate_faces(faces, f=None, g=None, all_positive=False):
+def candidate_faces(faces, f=None, g=None, all_positive=False, out=None):
     """(m,) bool, in one pass over the faces: f changes sign over the face (or, with
     ``all_positive``, f > 0 at all three corners; no condition when f is None), and each test
-    in ``g`` (one (n,) array or a sequence of them) is > 0 at one corner at least."""
+    in ``g`` (one (n,) array or a sequence of them) is > 0 at one corner at least. Written to
+    ``out`` (m,) bool when given."""
     from .kernels import compiled
 
     tests = _tests(g)
     n = len(f) if f is not None else (len(tests[0]) if tests else 0)
-    out = np.empty(len(faces), bool)
+    out = np.empty(len(faces), bool) if out is None else out
     compiled()["_faces_where"](faces, np.zeros(0) if f is None else np.ascontiguousarray(f, dtype=np.float64),
                                _rows(tests, n, "candidate_tests"), bool(all_positive), out)
     return out

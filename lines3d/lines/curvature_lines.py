@@ -51,13 +51,18 @@ def apparent_ridges(fields):
     s, c = fields.surface, fields.curvature
     q1, t1, stretch = fields.view_curvature
     threshold = fields.options["ar_threshold"] / c.feature_size ** 2
-    q2 = q1 * q1
-    test = q2 - threshold
+    n = len(q1)
+    q2 = np.multiply(q1, q1, out=fields.work("ar_q2", n))
+    test = np.subtract(q2, threshold, out=fields.work("ar_test", n))
     # only faces where the test holds at a corner can keep a segment: the derivative is needed at
     # their corners only
-    ok = candidate_faces(s.faces, g=test)
-    dq1 = fields.directional_gradient(q1, t1, fields.corners_of(ok)) * stretch
+    ok = candidate_faces(s.faces, g=test, out=fields.work("ar_faces", len(s.faces), bool))
+    dq1 = fields.directional_gradient(q1, t1, fields.corners_of(ok))
+    dq1 *= stretch
     # (q2 - t) / q2 where q2 > t, else 0 (also for q2 = t = 0: ar_threshold 0 on a flat vertex)
-    strength = 1.0 - np.divide(threshold, q2, out=np.ones_like(q2), where=q2 > threshold)
+    strength = fields.work("ar_strength", n)
+    strength[:] = 1.0
+    np.divide(threshold, q2, out=strength, where=q2 > threshold)
+    np.subtract(1.0, strength, out=strength)
     return extrema_crossings(s.vertices, s.faces, s.face_edges, dq1, t1, g=test,
                              attrs={"strength": strength}, face_mask=ok)
