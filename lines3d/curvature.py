@@ -118,7 +118,7 @@ def principal_curvature(V, F, N):
         Unit principal directions, orthogonal to ``N``, with ``e1 x e2 = N``.
     """
     V, F, N = _check_mesh(V, F, N)
-    U, G, M, idx, size = _libigl_input(V, F, N)
+    U, G, M, idx, size, winding, degenerate = _libigl_input(V, F, N, with_winding=True)
     n = len(V)
     T = np.zeros((n, 6))  # ambient tensors in the turned, unit-size frame of U
     valid = np.zeros(n, bool)
@@ -127,8 +127,6 @@ def principal_curvature(V, F, N):
 
         d1, d2, pv1, pv2, bad = igl.principal_curvature(U, G, radius=2)
         k = len(U)
-        winding, degenerate = np.zeros_like(U), np.zeros(k, bool)
-        _winding_normals(U, G, winding, degenerate)
         Tk, ok = np.empty((k, 6)), np.empty(k, bool)
         _libigl_tensors(d1, d2, pv1, pv2, M, winding, degenerate, Tk, ok)
         ok[np.asarray(bad, dtype=np.int64)] = False
@@ -179,75 +177,64 @@ def libigl_input(V, F, N):
     return _libigl_input(*_check_mesh(V, F, N))
 
 
-def _libigl_input(V, F, N):
-    n = len(V)
-    used = np.zeros(n, bool)
-    used[F.reshape(-1)] = True
-    if not used.any():
-        return np.empty((0, 3)), np.empty((0, 3), np.int64), np.empty((0, 3)), np.empty(0, np.int64), 1.0
-    P = V[used]
-    lo, hi = P.min(axis=0), P.max(axis=0)
+def _libigl_input(V, F, N, with_winding=False):
+    """:func:`libigl_input` of checked arrays; ``with_winding`` also returns libigl's (unnormalized)
+    vertex normals (k, 3) and whether each vertex is on a flat face (k,), from the same pass."""
+    n, m = len(V), len(F)
+    _compile()
+    if not m:
+        empty = (np.empty((0, 3)), np.empty((0, 3), np.int64), np.empty((0, 3)), np.empty(0, np.int64), 1.0)
+        return empty + (np.empty((0, 3)), np.empty(0, bool)) if with_winding else empty
+    used, box = np.zeros(n, bool), np.empty((2, 3))
+    all_used = _used_box(V, F, used, box)
+    lo, hi = box
     big = float(np.abs(hi - lo).max())  # the norm of (hi - lo) / big cannot overflow
     size = big * float(np.linalg.norm((hi - lo) / big)) if big > 0 else 1.0
-    U = ((V - (0.5 * lo + 0.5 * hi)) / size) @ _TURN.T
-    M = N @ _TURN.T
-    p = U[F]
-    area_vec = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # twice the area, along the winding normal
-    area2 = np.linalg.norm(area_vec, axis=1)
-    h = float(np.linalg.norm(np.concatenate([p[:, 1] - p[:, 0], p[:, 2] - p[:, 1], p[:, 0] - p[:, 2]]),
-                             axis=1).mean())
+    U, M = np.empty_like(V), np.empty_like(N)
+    _turned(V, N, 0.5 * lo + 0.5 * hi, 1.0 / size, _TURN, U, M)
+    G, area_vec, area2, flat = np.empty_like(F), np.empty((m, 3)), np.empty(m), np.empty(m, bool)
+    h = _libigl_faces(U, F, M, G, area_vec, area2, flat) / (3 * m)  # mean edge length
     good = area2 > 2 * LIBIGL_SLIVER_AREA * h * h
-    flip = np.einsum("ij,ij->i", area_vec, M[F[:, 0]] + M[F[:, 1]] + M[F[:, 2]]) < 0
-    area_vec[flip] *= -1
-    G = np.where(flip[:, None], F[:, ::-1], F)
-    while good.any():
-        drop = _fold_vertices(G[good], area_vec[good], area2[good], n)
-        if not drop.any():
+    while True:
+        winding, fold, degenerate = _fold_vertices(G, area_vec, area2, flat, good, n)
+        if not fold.any():
             break
-        good &= ~drop[G].any(axis=1)
-    G = G[good]
-    keep = np.zeros(n, bool)
-    keep[G.reshape(-1)] = True
-    idx = np.flatnonzero(keep)
-    local = np.full(n, -1, np.int64)
-    local[idx] = np.arange(len(idx))
-    return (np.ascontiguousarray(U[idx]), np.ascontiguousarray(local[G]), np.ascontiguousarray(M[idx]),
-            idx, size)
+        good &= ~fold[G].any(axis=1)
+    if all_used and good.all():
+        idx = np.arange(n)
+    else:
+        G = G[good]
+        keep = np.zeros(n, bool)
+        keep[G.reshape(-1)] = True
+        idx = np.flatnonzero(keep)
+        local = np.full(n, -1, np.int64)
+        local[idx] = np.arange(len(idx))
+        U, G, M, winding, degenerate = U[idx], local[G], M[idx], winding[idx], degenerate[idx]
+    out = U, G, M, idx, size
+    return out + (winding, degenerate) if with_winding else out
 
 
-def _fold_vertices(G, area_vec, area2, n):
-    """(n,) bool: vertices of faces ``G`` where libigl's fit could crash (see :func:`libigl_input`).
+def _fold_vertices(G, area_vec, area2, flat, good, n):
+    """libigl's vertex normals (n, 3) over the faces ``G[good]``, the fold vertices (n,) bool
+    where libigl's fit could crash (see :func:`libigl_input`), and vertices on flat faces (n,).
 
     A 2-ring is only summed, exactly, for vertices near a sharp turn of the normals: where
     neighbouring normals are all within 40 degrees, every vertex of a 2-ring is within 80
     degrees of its centre's normal and the sum cannot vanish.
     """
-    corner = G.reshape(-1)
-    acc = np.stack([np.bincount(corner, np.repeat(area_vec[:, c], 3), minlength=n) for c in range(3)], axis=1)
-    total = np.bincount(corner, np.repeat(area2, 3), minlength=n)
-    length = np.linalg.norm(acc, axis=1)
-    fold = (total > 0) & (length <= LIBIGL_FOLD * total)
+    winding, total, degenerate = np.zeros((n, 3)), np.zeros(n), np.zeros(n, bool)
+    _fan_sums(G, area_vec, area2, flat, good, winding, total, degenerate)
+    nrm, fold = np.empty((n, 3)), np.empty(n, bool)
+    _fan_normals(winding, total, LIBIGL_FOLD, nrm, fold)
     if fold.any():
-        return fold
-    nrm = acc / np.where(length > 0, length, 1.0)[:, None]
-    a, b = corner, np.roll(G, -1, axis=1).reshape(-1)
-    sharp = np.einsum("ij,ij->i", nrm[a], nrm[b]) < np.cos(np.radians(40))
-    if not sharp.any():
-        return fold
-    at = np.zeros(n, bool)
-    at[a[sharp]] = at[b[sharp]] = True
-    near = at.copy()
-    near[a[at[b]]] = near[b[at[a]]] = True  # ... and their neighbours
-    from scipy.sparse import coo_matrix, identity
-
-    A = coo_matrix((np.ones(2 * len(a), np.int8), (np.r_[a, b], np.r_[b, a])), shape=(n, n)).tocsr()
-    A = ((A + identity(n, dtype=np.int8, format="csr")) > 0).astype(np.float64)
-    rows = np.flatnonzero(near)
-    ring = (A[rows] @ A) > 0  # 2-rings, as sets
-    count = np.asarray(ring.sum(axis=1)).reshape(-1)
-    S = np.linalg.norm(ring.astype(np.float64) @ nrm, axis=1)
-    fold[rows[(count >= 6) & (S <= LIBIGL_FOLD * count)]] = True
-    return fold
+        return winding, fold, degenerate
+    near = np.zeros(n, bool)
+    if _sharp_turns(G, good, nrm, np.cos(np.radians(40.0)), near):
+        rows = np.flatnonzero(near)
+        count, S = np.zeros(len(rows), np.int64), np.zeros(len(rows))
+        _ring2_sums(G, good, rows, nrm, count, S)
+        fold[rows[(count >= 6) & (S <= LIBIGL_FOLD * count)]] = True
+    return winding, fold, degenerate
 
 
 def curvature_derivative(V, F, N, k1, k2, e1, e2, corner_areas=None):
@@ -685,18 +672,148 @@ def _corner_areas_kernel(V, F, out):
 
 
 @_kernel()
-def _winding_normals(V, F, out, degenerate):
-    """Sum of area-weighted face normals per vertex (follows the winding); flag the
-    vertices of degenerate faces."""
+def _used_box(V, F, used, box):
+    """Mark the vertices faces use; their bounding box (min row, max row) into box; all used?"""
     for f in range(F.shape[0]):
-        p0, p1, p2 = _row(V, F[f, 0]), _row(V, F[f, 1]), _row(V, F[f, 2])
+        for k in range(3):
+            used[F[f, k]] = True
+    box[0, :] = np.inf
+    box[1, :] = -np.inf
+    count = 0
+    for i in range(V.shape[0]):
+        if used[i]:
+            count += 1
+            for c in range(3):
+                box[0, c] = min(box[0, c], V[i, c])
+                box[1, c] = max(box[1, c], V[i, c])
+    return count == V.shape[0]
+
+
+@_kernel(parallel=True)
+def _turned(V, N, centre, scale, R, U, M):
+    """``U = (V - centre) scale R^T`` and ``M = N R^T``."""
+    for i in prange(V.shape[0]):
+        for r in range(3):
+            U[i, r] = ((V[i, 0] - centre[0]) * R[r, 0] + (V[i, 1] - centre[1]) * R[r, 1]
+                       + (V[i, 2] - centre[2]) * R[r, 2]) * scale
+            M[i, r] = N[i, 0] * R[r, 0] + N[i, 1] * R[r, 1] + N[i, 2] * R[r, 2]
+
+
+@_kernel(parallel=True)
+def _libigl_faces(U, F, M, G, A, area2, flat):
+    """Per face: wound to agree with the corners' normals M (G), its area vector A (twice the
+    area along the normal of G's winding), |A|, flat (|A| <= 1e-12 times the longest squared
+    edge: libigl's local frame fails there); returns the sum of the edge lengths."""
+    total = 0.0
+    for f in prange(F.shape[0]):
+        a, b, c = F[f, 0], F[f, 1], F[f, 2]
+        p0, p1, p2 = _row(U, a), _row(U, b), _row(U, c)
         E0, E1, E2 = _axpy(-1, p1, p2), _axpy(-1, p2, p0), _axpy(-1, p0, p1)
         fn = _cross(E2, E0)
-        flat = not _dot(fn, fn) > 1e-24 * max(_dot(E0, E0), _dot(E1, E1), _dot(E2, E2)) ** 2
-        for k in range(3):
-            degenerate[F[f, k]] |= flat
-            for c in range(3):
-                out[F[f, k], c] += fn[c]
+        m = _axpy(1.0, _row(M, a), _axpy(1.0, _row(M, b), _row(M, c)))
+        s = 1.0
+        if _dot(fn, m) < 0:
+            s = -1.0
+            b, c = c, b
+        G[f, 0], G[f, 1], G[f, 2] = a, b, c
+        A[f, 0], A[f, 1], A[f, 2] = s * fn[0], s * fn[1], s * fn[2]
+        area2[f] = np.sqrt(_dot(fn, fn))
+        l0, l1, l2 = _dot(E0, E0), _dot(E1, E1), _dot(E2, E2)
+        flat[f] = not _dot(fn, fn) > 1e-24 * max(l0, l1, l2) ** 2
+        total += np.sqrt(l0) + np.sqrt(l1) + np.sqrt(l2)
+    return total
+
+
+@_kernel()
+def _fan_sums(G, A, area2, flat, good, acc, total, degenerate):
+    for f in range(G.shape[0]):
+        if good[f]:
+            for k in range(3):
+                v = G[f, k]
+                acc[v, 0] += A[f, 0]
+                acc[v, 1] += A[f, 1]
+                acc[v, 2] += A[f, 2]
+                total[v] += area2[f]
+                degenerate[v] |= flat[f]
+
+
+@_kernel(parallel=True)
+def _fan_normals(acc, total, limit, nrm, fold):
+    """Unit vertex normals of the area sums ``acc``; fold where they cancel below ``limit``."""
+    for i in prange(acc.shape[0]):
+        r = np.sqrt(_dot(_row(acc, i), _row(acc, i)))
+        fold[i] = total[i] > 0 and r <= limit * total[i]
+        s = 1.0 / r if r > 0 else 0.0
+        nrm[i, 0], nrm[i, 1], nrm[i, 2] = acc[i, 0] * s, acc[i, 1] * s, acc[i, 2] * s
+
+
+@_kernel()
+def _sharp_turns(G, good, nrm, limit, near):
+    """Mark (in ``near``) the ends of edges whose normals differ by more than arccos(limit) and
+    their neighbours; returns whether there are any."""
+    at = np.zeros(near.shape[0], np.bool_)
+    found = False
+    for f in range(G.shape[0]):
+        if good[f]:
+            for k in range(3):
+                a, b = G[f, k], G[f, (k + 1) % 3]
+                if _dot(_row(nrm, a), _row(nrm, b)) < limit:
+                    at[a] = at[b] = True
+                    found = True
+    if found:
+        for f in range(G.shape[0]):
+            if good[f]:
+                hit = at[G[f, 0]] or at[G[f, 1]] or at[G[f, 2]]
+                if hit:
+                    near[G[f, 0]] = near[G[f, 1]] = near[G[f, 2]] = True
+    return found
+
+
+@_kernel()
+def _ring2_sums(G, good, rows, nrm, count, S):
+    """Size and |sum of nrm| of the 2-ring (the vertices within two edges of faces ``G[good]``,
+    itself included) of each of a few ``rows``: faces are listed per vertex only for the rows
+    and their neighbours."""
+    n, m = nrm.shape[0], G.shape[0]
+    level = np.zeros(n, np.int8)  # 2: a row, 1: a neighbour of a row
+    for r in range(len(rows)):
+        level[rows[r]] = 2
+    for f in range(m):
+        if good[f] and (level[G[f, 0]] == 2 or level[G[f, 1]] == 2 or level[G[f, 2]] == 2):
+            for k in range(3):
+                level[G[f, k]] = max(level[G[f, k]], 1)
+    ptr = np.zeros(n + 1, np.int64)
+    for f in range(m):
+        if good[f]:
+            for k in range(3):
+                if level[G[f, k]] > 0:
+                    ptr[G[f, k] + 1] += 1
+    ptr = np.cumsum(ptr)
+    fill = ptr[:-1].copy()
+    faces = np.empty(ptr[-1], np.int64)
+    for f in range(m):
+        if good[f]:
+            for k in range(3):
+                v = G[f, k]
+                if level[v] > 0:
+                    faces[fill[v]] = f
+                    fill[v] += 1
+    stamp = np.full(n, -1, np.int64)
+    for r in range(len(rows)):
+        i = rows[r]
+        sx = sy = sz = 0.0
+        c = 0
+        for t in range(ptr[i], ptr[i + 1]):
+            for q in range(3):
+                j = G[faces[t], q]  # the 1-ring (and i itself)
+                for u in range(ptr[j], ptr[j + 1]):
+                    for w in range(3):
+                        k = G[faces[u], w]  # the 2-ring
+                        if stamp[k] != r:
+                            stamp[k] = r
+                            sx, sy, sz, c = sx + nrm[k, 0], sy + nrm[k, 1], sz + nrm[k, 2], c + 1
+        count[r] = c
+        S[r] = np.sqrt(sx * sx + sy * sy + sz * sz)
 
 
 @_kernel()
