@@ -40,12 +40,12 @@ class Polylines:
 
     def lengths(self, points=None):
         """(P,) length of each polyline (of ``points`` in place of ``self.points`` if given)."""
-        p = self.points if points is None else points
-        with np.errstate(invalid="ignore", over="ignore"):  # points in the eye plane project to inf
-            d = np.linalg.norm(np.diff(p, axis=0), axis=1) if len(p) > 1 else np.zeros(0)
-        seg_poly = np.searchsorted(self.offsets, np.arange(1, len(p)), side="right") - 1
-        inside = np.isin(np.arange(1, len(p)), self.offsets[1:-1], invert=True)
-        return np.bincount(seg_poly[inside], d[inside], minlength=len(self))
+        from .kernels import compiled
+
+        p = np.ascontiguousarray(self.points if points is None else points, dtype=np.float64)
+        out = np.empty(len(self))
+        compiled()["_lengths"](p.reshape(len(p), -1), np.ascontiguousarray(self.offsets, dtype=np.int64), out)
+        return out
 
     def select(self, mask):
         """The polylines where ``mask`` (P,) is True."""

@@ -298,8 +298,10 @@ def _chained(name, kind, fields, mesh, opts) -> Polylines:
 def _layer(P: Polylines, camera, depth, opts) -> Layer:
     from .strokes import densify, project, split_runs
 
-    if len(P):
-        P = densify(P, project(camera, P.points)[0], opts["sample_step"])
+    if not len(P):
+        empty = dict(P.attrs, depth=np.zeros(0))
+        return Layer(*(Polylines(P.points, P.offsets, dict(empty), P.closed) for _ in range(2)))
+    P = densify(P, project(camera, P.points)[0], opts["sample_step"])
     pixels, z = project(camera, P.points)
     P = Polylines(P.points, P.offsets, dict(P.attrs, depth=z, _x=pixels[:, 0], _y=pixels[:, 1]), P.closed)
     if depth is None:  # everything counts as visible, except what lies behind the eye

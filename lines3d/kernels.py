@@ -9,7 +9,7 @@ import numpy as np
 
 from ._jit import compile_kernels
 
-_NAMES = ("_walk", "_clip", "_zero_segments", "_extrema_edge", "_extrema_count", "_extrema", "_faces_where", "_frame_fields",
+_NAMES = ("_lengths", "_walk", "_clip", "_zero_segments", "_extrema_edge", "_extrema_count", "_extrema", "_faces_where", "_frame_fields",
           "_sc_fields", "_view_curvature", "_vertex_faces", "_mark_corners", "_face_gradients", "_directional_gradient",
           "_densify_count", "_densify", "_project_points")
 _PARALLEL = ("_zero_segments", "_project_points", "_extrema_count", "_extrema", "_faces_where", "_frame_fields", "_sc_fields",
@@ -21,6 +21,19 @@ prange = range  # numba's prange once compiled
 def compiled():
     """Compile (or load from the disk cache) the kernels; returns this module's namespace."""
     return compile_kernels(globals(), _NAMES, parallel=_PARALLEL, inline=_INLINE)
+
+
+def _lengths(P, offsets, out):
+    """out[p] = length of polyline p: the sum of |P[i + 1] - P[i]| over its points (P : (N, d))."""
+    for p in range(out.shape[0]):
+        total = 0.0
+        for i in range(offsets[p], offsets[p + 1] - 1):
+            d2 = 0.0
+            for c in range(P.shape[1]):
+                d = P[i + 1, c] - P[i, c]
+                d2 += d * d
+            total += np.sqrt(d2)
+        out[p] = total
 
 
 def _walk(partner, s):
