@@ -122,6 +122,9 @@ def build_parser():
     s.add_argument("--merge-kinds", action="store_true",
                    help="one layer: join strokes across kinds too")
     s.add_argument("--simplify", type=float, default=0.1, help="Douglas-Peucker tolerance (0: off)")
+    s.add_argument("--reversal-tolerance", type=float, default=1.0,
+                   help="where a stroke doubles back on itself (contours at cusps), cut the part within this of "
+                        "the rest (0: off)")
     s.add_argument("--no-order", action="store_true",
                    help="keep the extraction order instead of ordering strokes to cut pen-up travel")
     d.add_argument("--no-progress", action="store_true", help="no progress bar (it shows only on a terminal)")
@@ -190,7 +193,7 @@ def _output_options(args):
     args.style_obj = get_style(args.style)
     args.page_obj = None if args.page.strip().lower() == "image" else \
         get_page(args.page, args.orientation, args.margin, args.fit)
-    for name in ("dedupe_tolerance", "merge_tolerance", "simplify"):
+    for name in ("dedupe_tolerance", "merge_tolerance", "simplify", "reversal_tolerance"):
         _tolerance(getattr(args, name), "--" + name.replace("_", "-"), allow_none=False)
     if not 0 < args.png_scale <= 16:
         raise OptionError(f"--png-scale must be in (0, 16], got {args.png_scale!r}")
@@ -200,7 +203,8 @@ def _process_options(args) -> dict:
     """:func:`lines3d.plot.process` keywords from the command line (0 turns a step off)."""
     return {"dedupe_tolerance": args.dedupe_tolerance or None, "merge_tolerance": args.merge_tolerance,
             "merge_kinds": bool(args.merge_kinds), "min_length": args.min_length,
-            "simplify_tolerance": args.simplify or None, "order_strokes": not args.no_order}
+            "simplify_tolerance": args.simplify or None, "reversal_tolerance": args.reversal_tolerance or None,
+            "order_strokes": not args.no_order}
 
 
 #: Options left out of the recorded command: where files go, and how the run reports.

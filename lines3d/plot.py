@@ -16,7 +16,9 @@ Interface
     2. :func:`merge` (``merge_tolerance=0.5`` px, ``merge_kinds=False``): strokes of one kind whose ends
        are that close are joined (reversed as needed); a stroke whose two ends meet becomes a loop.
     3. :func:`drop_short` (``min_length=3.0`` px, as :func:`lines3d.extract`).
-    4. :func:`simplify` (``simplify_tolerance=0.1`` px, Douglas-Peucker; points flagged ``keep`` stay).
+    4. :func:`simplify` (``simplify_tolerance=0.1`` px, Douglas-Peucker; points flagged ``keep`` stay), then
+       :func:`trim_reversals` (``reversal_tolerance=1.0`` px): where a stroke doubles back (contours at
+       cusps), the part drawn twice is cut.
     5. :func:`order` (``order_strokes=True``, ``origin=(0, 0)``): layer by layer, greedy nearest neighbour
        with stroke reversal and the best start point of loops, then 2-opt, to cut pen-up travel.
 
@@ -686,6 +688,80 @@ def simplify(S: Strokes, tolerance=0.1, keep=None) -> Strokes:
                    S.closed, S.kind, S.hidden, S.keep[kept], S.size)
 
 
+# --- 4b. doubling back ------------------------------------------------------------------------------------
+
+
+def _polyline_distance(points, poly):
+    """(n,) distance of each point (n, 2) to the polyline ``poly`` (k, 2)."""
+    if len(poly) == 1:
+        return np.linalg.norm(points - poly[0], axis=1)
+    a, b = poly[:-1], poly[1:]
+    n, m = len(points), len(a)
+    d = _segment_distance(np.repeat(points, m, 0), np.tile(a, (n, 1)), np.tile(b, (n, 1)))
+    return d.reshape(n, m).min(1)
+
+
+def trim_reversals(S: Strokes, tolerance=1.0, max_turn=155.0, simplify_tolerance=0.1) -> Strokes:
+    """Cut where an open stroke doubles back on itself.
+
+    At a vertex where a stroke turns by more than ``max_turn`` degrees (contours do this at cusps, where
+    the projected contour folds back), the shorter of the two arms runs back along the longer one. The
+    part of it within ``tolerance`` px of the longer arm is removed (the rest, if any, becomes its own
+    stroke), so no line is drawn twice. Loops are left alone. Strokes with no such vertex are untouched;
+    the others are cut on a copy densified to ``tolerance / 4`` and simplified again to ``simplify_tolerance``.
+    """
+    tol = _tolerance(tolerance, "reversal tolerance", allow_none=False)
+    n = len(S.points)
+    if n < 3 or len(S) == 0 or tol == 0:
+        return S
+    cos_max = math.cos(math.radians(float(max_turn)))
+    sid = S.stroke_ids()
+    v = np.diff(S.points, axis=0)
+    L = np.linalg.norm(v, axis=1)
+    inner = (sid[1:-1] == sid[:-2]) & (sid[1:-1] == sid[2:])
+    cos = np.einsum("ij,ij->i", v[:-1], v[1:]) / np.maximum(L[:-1] * L[1:], 1e-300)
+    turn = np.flatnonzero(inner & (L[:-1] > 0) & (L[1:] > 0) & (cos < cos_max)) + 1
+    touched = np.unique(sid[turn])
+    touched = touched[~S.closed[touched]]
+    if not len(touched):
+        return S
+    rest_of_S = S.select(~np.isin(np.arange(len(S)), touched))
+    S = _densify(S.select(touched), tol / 4)
+    pieces, kind, hidden = [], [], []
+    for i in range(len(S)):
+        todo = [np.arange(S.offsets[i], S.offsets[i + 1])]
+        while todo:
+            idx = todo.pop()
+            if len(idx) < 2:
+                continue
+            p = S.points[idx]
+            w = np.diff(p, axis=0)
+            lw = np.linalg.norm(w, axis=1)
+            c = np.einsum("ij,ij->i", w[:-1], w[1:]) / np.maximum(lw[:-1] * lw[1:], 1e-300)
+            cut = None
+            for k in np.flatnonzero((lw[:-1] > 0) & (lw[1:] > 0) & (c < cos_max)) + 1:  # turning vertices
+                left, right = idx[:k + 1][::-1], idx[k:]  # both arms start at the vertex
+                short, long_ = (left, right) if lw[:k].sum() <= lw[k:].sum() else (right, left)
+                near = _polyline_distance(S.points[short[1:]], S.points[long_]) <= tol
+                run = int(np.argmin(near)) if not near.all() else len(near)  # leading points that run back
+                if run:
+                    cut = short, long_, right, run
+                    break
+            if cut is None:  # sharp turns whose arms part at once are drawn as they are
+                pieces.append(idx), kind.append(S.kind[i]), hidden.append(S.hidden[i])
+                continue
+            short, long_, right, run = cut
+            keep_long = long_ if long_ is right else long_[::-1]
+            todo.append(keep_long)
+            rest = short[run:]  # from the last coincident point on (the cut starts a new stroke)
+            if len(rest) >= 2:
+                todo.append(rest if short is right else rest[::-1])
+    out = _gather(S, pieces, np.zeros(len(pieces), bool), kind, hidden)
+    if simplify_tolerance is not None:
+        out = simplify(out, simplify_tolerance)
+    return Strokes.concatenate([rest_of_S, out], size=S.size)
+
+
 # --- 5. order --------------------------------------------------------------------------------------------
 
 
@@ -1149,7 +1225,7 @@ def _ils(A, B, perm, flip, pen, has_pen, nbr, kicks, seed):
 
 
 def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolerance=0.5, merge_kinds=False,
-            min_length=3.0, simplify_tolerance=0.1, order_strokes=True, origin=(0.0, 0.0)):
+            min_length=3.0, simplify_tolerance=0.1, reversal_tolerance=1.0, order_strokes=True, origin=(0.0, 0.0)):
     """Plotter-ready strokes: dedupe -> merge -> drop_short -> simplify -> order.
 
     Parameters (px unless said)
@@ -1160,6 +1236,7 @@ def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolera
     merge_kinds : bool or str, one layer for all kinds
     min_length : float or None
     simplify_tolerance : float or None
+    reversal_tolerance : float or None, see :func:`trim_reversals` (after simplification)
     order_strokes : bool, run :func:`order` (from ``origin``, the pen's home; None: anywhere)
 
     Returns
@@ -1171,7 +1248,8 @@ def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolera
         raise OptionError(f"process() needs Strokes (see Strokes.from_drawing), got {type(S).__name__}")
     opts = {n: _tolerance(v, n) for n, v in (("dedupe_tolerance", dedupe_tolerance),
                                              ("merge_tolerance", merge_tolerance), ("min_length", min_length),
-                                             ("simplify_tolerance", simplify_tolerance))}
+                                             ("simplify_tolerance", simplify_tolerance),
+                                             ("reversal_tolerance", reversal_tolerance))}
     report = {"before": stats(S), "dedupe": {}, "seconds": {}}
 
     def timed(name, fn, *args):
@@ -1188,6 +1266,10 @@ def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolera
         S = timed("drop_short", drop_short, S, opts["min_length"])
     if opts["simplify_tolerance"] is not None:
         S = timed("simplify", simplify, S, opts["simplify_tolerance"])
+    if opts["reversal_tolerance"]:
+        S = timed("reversals", trim_reversals, S, opts["reversal_tolerance"], 155.0, opts["simplify_tolerance"])
+        if opts["min_length"]:
+            S = drop_short(S, opts["min_length"])
     if order_strokes:
         S = timed("order", order, S, origin)
     report["after"] = stats(S)

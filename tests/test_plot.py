@@ -351,3 +351,28 @@ def test_bunny_hidden_strokes_and_split_points(bunny):
     assert out.hidden.any() and not (out.hidden[np.argmin(out.hidden):]).any(), "hidden layers come first"
     # each processed stroke keeps the kind and visibility of what it was made of
     assert set(zip(out.kind.tolist(), out.hidden.tolist())) <= set(zip(S.kind.tolist(), S.hidden.tolist()))
+
+
+# --- doubling back ---------------------------------------------------------------------------------------------
+
+
+def test_a_stroke_that_doubles_back_is_drawn_once():
+    from lines3d.plot import trim_reversals
+
+    # out 10 px along x, then 4 px back just above it: the way back is drawn twice
+    S = Strokes.from_list([[(0, 0), (10, 0), (6, 0.2)]], kind="contours")
+    T = trim_reversals(S, 1.0)
+    assert len(T) == 1 and T.lengths().sum() == pytest.approx(10, abs=1e-9)
+    assert np.allclose(T.points, [(0, 0), (10, 0)])
+    # a hairpin: back 6 px along the line (0.5 px off it), then away; only the coincident part goes
+    S = Strokes.from_list([[(0, 0), (10, 0), (4, 0.5), (4, 8)]], kind="contours")
+    T = trim_reversals(S, 1.0)
+    assert len(T) == 2
+    way_back = np.hypot(6, 0.5)
+    assert T.lengths().sum() == pytest.approx(S.lengths().sum() - way_back, abs=1.0 + 0.25), "drawn once"
+    assert max(T.lengths()) == pytest.approx(way_back + 7.5, abs=1e-9), "the longer arm is kept whole"
+    # a corner under max_turn (155 degrees), and a loop, are left as they are
+    corner = Strokes.from_list([[(0, 0), (10, 0), (0, 8)]], kind="contours")  # turns by 141 degrees
+    assert same_strokes(trim_reversals(corner, 1.0), corner)
+    loop = Strokes.from_list([circle((0, 0), 5)], closed=True)
+    assert same_strokes(trim_reversals(loop, 1.0), loop)

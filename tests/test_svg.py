@@ -16,7 +16,8 @@ KINDS = ["contours", "creases", "boundaries"]
 W, H = 640, 480
 MM_PER_PX = 25.4 / 96
 #: process() options that turn every step off: the SVG then holds the drawing's polylines as they are
-RAW = dict(dedupe_tolerance=None, merge_tolerance=None, min_length=0, simplify_tolerance=None, order_strokes=False)
+RAW = dict(dedupe_tolerance=None, merge_tolerance=None, min_length=0, simplify_tolerance=None, reversal_tolerance=None,
+           order_strokes=False)
 
 
 def _extract(lines=KINDS, visibility=True):
@@ -163,7 +164,8 @@ def test_raw_coordinates_are_the_projected_polylines(drawing):
 def test_processed_strokes_stay_on_the_lines_and_cover_them(drawing):
     """Default processing: every SVG vertex lies on its kind's projected polylines (within the 0.005 px
     rounding), and every polyline point is within the simplification tolerance (0.1 px) of the SVG
-    strokes of its kind, or (dedupe) near a higher-priority kind's."""
+    strokes of its kind, or within 1 px of them where a stroke doubled back (trim_reversals), or
+    (dedupe) near a higher-priority kind's."""
     root = ET.fromstring(drawing.svg())
     by_label = {g.get(INK + "label"): [parse_points(e) for e in elements(g)] for g in layers(root)}
     cam = drawing.camera
@@ -176,13 +178,15 @@ def test_processed_strokes_stay_on_the_lines_and_cover_them(drawing):
         if not polys:
             continue
         pts = np.concatenate(polys)
-        near_own = segment_distance(pts, drawn) <= 0.1 + 0.0075
+        own = segment_distance(pts, drawn)
+        near_own = own <= 1.0 + 0.0075
         higher = [k for k in PRIORITY[:PRIORITY.index(kind)] if k in by_label]
         gap = segment_distance(pts, [s for k in higher for s in by_label[k]])
         # a line coincident with a higher kind's is drawn once, by that kind; what is left of it shorter
         # than min_length (3 px) is dropped, so it lies within 1 + 3 px of the higher kind's line
         assert np.all(near_own | (gap <= 1.0 + 3.0)), f"{kind}: {np.sum(~near_own & (gap > 4))} points not drawn"
         assert np.mean(near_own | (gap <= 1.0 + 0.0075)) >= 0.98, kind
+        assert np.mean((own <= 0.1 + 0.0075) | (gap <= 1.0 + 0.0075)) >= 0.97, kind
         if kind == "contours":
             assert near_own.all(), "the first kind in the priority keeps all of its lines"
 
