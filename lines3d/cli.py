@@ -128,6 +128,10 @@ def build_parser():
     s.add_argument("--no-order", action="store_true",
                    help="keep the extraction order instead of ordering strokes to cut pen-up travel")
     d.add_argument("--no-progress", action="store_true", help="no progress bar (it shows only on a terminal)")
+    d.add_argument("--no-cache", action="store_true",
+                   help="neither read nor write the disk cache of precomputed mesh fields")
+    d.add_argument("--cache-dir", help="folder of that disk cache (default: $LINES3D_CACHE_DIR, else ~/.cache/lines3d; "
+                                       "$LINES3D_CACHE_SIZE bounds it, default 1G, 0 turns it off)")
     sub.add_parser("kinds", help="list the line kinds")
     return p
 
@@ -269,7 +273,8 @@ def _draw_one(args, label, path, output, progress):
     import lines3d
 
     progress.stage(f"{os.path.basename(label)}: loading")
-    mesh = lines3d.examples.mesh(label) if path is None else lines3d.load(path)
+    cache = False if args.no_cache else (args.cache_dir or True)
+    mesh = lines3d.examples.mesh(label) if path is None else lines3d.load(path, cache=cache)
     cam = _camera(args, mesh)
     options = {name: getattr(args, name) for name in _option_names()}
     progress.stage(f"{os.path.basename(label)}: drawing")

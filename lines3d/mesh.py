@@ -4,7 +4,7 @@ from __future__ import annotations
 import logging
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import astuple, dataclass, fields
 from functools import cached_property
 
 import numpy as np
@@ -102,6 +102,39 @@ class SmoothSurface:
         lengths = np.linalg.norm(self.vertices[self.edges[:, 0]] - self.vertices[self.edges[:, 1]], axis=1)
         self.mean_edge_length = float(lengths.mean())
 
+    def arrays(self):
+        """The arrays that define this surface (for the disk cache; ``vertices`` follow from ``parent``)."""
+        names = ("faces", "parent", "normals", "edges", "face_edges", "edge_face_count")
+        return dict({k: getattr(self, k) for k in names}, mean_edge_length=np.float64(self.mean_edge_length))
+
+    @classmethod
+    def from_arrays(cls, mesh, d):
+        """The surface of ``mesh`` from :meth:`arrays`; ValueError when they do not fit it."""
+        s = cls.__new__(cls)
+        ns, m = len(d["parent"]), len(mesh.faces)
+        s.parent = _frozen(_fits(d["parent"], (ns,), len(mesh.vertices), "parent"))
+        s.faces = _frozen(_fits(d["faces"], (m, 3), ns, "faces"))
+        s.normals = _frozen(_fits(d["normals"], (ns, 3), None, "normals"))
+        s.edges = _frozen(_fits(d["edges"], (len(d["edges"]), 2), ns, "edges"))
+        s.face_edges = _frozen(_fits(d["face_edges"], (m, 3), len(s.edges), "face_edges"))
+        s.edge_face_count = _frozen(_fits(d["edge_face_count"], (len(s.edges),), 3 * m + 1, "edge_face_count"))
+        s.mean_edge_length = float(d["mean_edge_length"])
+        s.vertices = _frozen(mesh.vertices[s.parent])
+        return s
+
+
+def _fits(a, shape, bound, name):
+    """``a`` if it has ``shape`` and is integer in [0, bound) (float, finite, for bound None)."""
+    a = np.asarray(a)
+    if a.shape != shape:
+        raise ValueError(f"{name}: shape {a.shape}, expected {shape}")
+    if bound is None:
+        if a.dtype != np.float64 or not np.isfinite(a).all():
+            raise ValueError(f"{name}: not finite float64")
+    elif a.dtype != np.int64 or (a.size and (a.min() < 0 or a.max() >= bound)):
+        raise ValueError(f"{name}: not int64 in [0, {bound})")
+    return a
+
 
 class Curvature:
     """Principal curvatures, directions and the derivative tensor on a SmoothSurface.
@@ -118,6 +151,18 @@ class Curvature:
     def __init__(self, k1, k2, e1, e2, C, feature_size):
         self.k1, self.k2, self.e1, self.e2, self.C = (_frozen(x) for x in (k1, k2, e1, e2, C))
         self.feature_size = float(feature_size)
+
+    def arrays(self):
+        """The fields as a dict of arrays (for the disk cache)."""
+        return dict(k1=self.k1, k2=self.k2, e1=self.e1, e2=self.e2, C=self.C,
+                    feature_size=np.float64(self.feature_size))
+
+    @classmethod
+    def from_arrays(cls, d, ns):
+        """From :meth:`arrays` of a surface with ``ns`` vertices; ValueError when they do not fit."""
+        shapes = dict(k1=(ns,), k2=(ns,), e1=(ns, 3), e2=(ns, 3), C=(ns, 4), feature_size=())
+        k1, k2, e1, e2, C, fs = (_fits(d[k], shape, None, k) for k, shape in shapes.items())
+        return cls(k1, k2, e1, e2, C, float(fs))
 
     @classmethod
     def compute(cls, surface, smoothing):
@@ -187,6 +232,38 @@ class Mesh:
     def __init__(self, vertices, faces):
         self.vertices, self.faces = _validate(vertices, faces)
         self._cache = {}
+        self._disk_cache = None
+
+    def use_cache(self, cache):
+        """Keep this mesh's repair, smooth surfaces and curvature in a disk cache too, so that
+        the same mesh (same arrays) in another process loads them instead of computing them.
+
+        ``cache``: True (the default folder and size, :mod:`lines3d.diskcache`), a folder, a
+        :class:`~lines3d.diskcache.DiskCache`, or None / False (off, the default).
+        """
+        from . import diskcache
+
+        self._disk_cache = diskcache.resolve(cache)
+
+    def _from_disk(self, kind, build, **options):
+        """``(build(entry), None)`` on a disk-cache hit, else ``(None, (cache, key))`` to store
+        the computed value under (``(None, None)`` without a disk cache). An entry that does
+        not fit this mesh is deleted and counts as a miss."""
+        cache = self._disk_cache
+        if cache is None:
+            return None, None
+        if "digest" not in self._cache:
+            self._cache["digest"] = cache.digest(self.vertices, self.faces)
+        key = cache.key(kind, self._cache["digest"], **options)
+        d = cache.get(key)
+        if d is not None:
+            try:
+                return build(d), None
+            except (ValueError, KeyError, TypeError, IndexError) as exc:
+                cache.hits -= 1
+                cache.misses += 1
+                cache.reject(key, exc)
+        return None, (cache, key)
 
     def __repr__(self):
         return f"Mesh({len(self.vertices)} vertices, {len(self.faces)} faces)"
@@ -307,7 +384,14 @@ class Mesh:
         """
         key = ("curvature", float(crease_angle), float(smoothing))
         if key not in self._cache:
-            self._cache[key] = Curvature.compute(self.smooth_surface(crease_angle), smoothing)
+            surface = self.smooth_surface(crease_angle)
+            c, store = self._from_disk("curvature", lambda d: Curvature.from_arrays(d, len(surface.parent)),
+                                       crease_angle=key[1], smoothing=key[2])
+            if c is None:
+                c = Curvature.compute(surface, smoothing)
+                if store:
+                    store[0].put(store[1], c.arrays())
+            self._cache[key] = c
         return self._cache[key]
 
     def cleaned(self) -> "Mesh":
@@ -316,11 +400,31 @@ class Mesh:
         when nothing needs to change. Each change is logged (logger ``"lines3d"``, INFO).
         :func:`lines3d.extract` and :func:`lines3d.load` draw and return this mesh."""
         if "cleaned" not in self._cache:
-            fixed, report = repair(self)
+            got, store = self._from_disk("cleaned", self._cleaned_from)
+            fixed, report = got if got is not None else repair(self)
+            if store:
+                same = fixed is self
+                store[0].put(store[1], {"faces": np.empty((0, 3), np.int64) if same else fixed.faces,
+                                        "report": np.array(astuple(report), np.int64)})
             for message in report.messages():
                 log.info("%s", message)
+            if fixed is not self and self._disk_cache is not None:
+                fixed._disk_cache = self._disk_cache
+                # the repaired arrays follow from these ones (and the code, which keys hold)
+                fixed._cache["digest"] = self._cache["digest"] + ".cleaned"
             self._cache["cleaned"] = (fixed, report)
         return self._cache["cleaned"][0]
+
+    def _cleaned_from(self, d):
+        """(repaired mesh, report) from a disk-cache entry of :meth:`cleaned`."""
+        report = RepairReport(*(int(x) for x in _fits(d["report"], (len(fields(RepairReport)),), 2 ** 62, "report")))
+        if not len(d["faces"]):
+            return self, report
+        fixed = Mesh(self.vertices, _fits(d["faces"], (len(d["faces"]), 3), len(self.vertices), "faces"))
+        fixed._cache["cleaned"] = (fixed, RepairReport(components=report.components,
+                                                       non_orientable_edges=report.non_orientable_edges,
+                                                       unreferenced_vertices=report.unreferenced_vertices))
+        return fixed, report
 
     @property
     def repair_report(self) -> "RepairReport":
@@ -332,7 +436,12 @@ class Mesh:
         """The mesh split along creases sharper than ``crease_angle`` degrees (cached)."""
         key = ("smooth", float(crease_angle))
         if key not in self._cache:
-            self._cache[key] = SmoothSurface(self, self.crease_edges(crease_angle))
+            s, store = self._from_disk("smooth", lambda d: SmoothSurface.from_arrays(self, d), crease_angle=key[1])
+            if s is None:
+                s = SmoothSurface(self, self.crease_edges(crease_angle))
+                if store:
+                    store[0].put(store[1], s.arrays())
+            self._cache[key] = s
         return self._cache[key]
 
 
@@ -692,8 +801,11 @@ def _from_trimesh(obj) -> Mesh:
 FORMATS = ("obj", "ply", "off", "stl", "glb")
 
 
-def load(path) -> Mesh:
+def load(path, cache=None) -> Mesh:
     """Load a triangle mesh file (.obj, .ply, .off, .stl or .glb), keeping the vertex order.
+
+    ``cache``: keep the repair, smooth surfaces and curvature in a disk cache (see
+    :meth:`Mesh.use_cache`: True for the default folder, a folder, or a DiskCache).
 
     The file is read from its own bytes only: references to other files (an OBJ's material
     library and textures, a glTF's external buffers) are not followed. The mesh is returned
@@ -742,6 +854,7 @@ def load(path) -> Mesh:
     try:
         mesh = _from_trimesh(obj)
         _check_complete(path, mesh, data)
+        mesh.use_cache(cache)
         return mesh.cleaned()
     except MeshFileError:
         raise

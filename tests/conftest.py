@@ -1,11 +1,18 @@
+import atexit
 import os
+import shutil
 import sys
+import tempfile
 
 import pytest
 
 HERE = os.path.dirname(__file__)
 sys.path.insert(0, HERE)
 SHARED_MESHES = os.path.normpath(os.path.join(HERE, "..", "..", "shared", "meshes"))
+
+# the suite never writes into the user's disk cache (~/.cache/lines3d): CLI runs get a throwaway folder
+os.environ["LINES3D_CACHE_DIR"] = tempfile.mkdtemp(prefix="lines3d-test-cache-")
+atexit.register(shutil.rmtree, os.environ["LINES3D_CACHE_DIR"], True)
 
 
 def shared_mesh(name):

@@ -1,0 +1,264 @@
+"""On-disk cache of a mesh's precomputed fields (repair, smooth surface, curvature).
+
+A second run on the same mesh loads these instead of recomputing them (issue 4: the 1M-face
+precompute is several seconds). Entries are ``.npz`` files of plain arrays, read with
+``allow_pickle=False``: loading one never runs code. They are
+
+- keyed by a hash of the vertex and face arrays, the options that change the result, the
+  cache ``FORMAT``, the lines3d version, the libigl version and the source of the modules
+  that compute the fields, so an entry is never stale: any change is a different key;
+- written to a temporary file in the cache folder and renamed into place (atomic: a reader
+  sees a whole entry or none; two writers of one key leave one whole file);
+- bounded: after each write the least recently used entries (by modification time, which a
+  hit refreshes) are deleted until the folder holds at most ``limit`` bytes;
+- checked on read: a corrupt, truncated or foreign file counts as a miss and is deleted.
+
+Where: ``$LINES3D_CACHE_DIR``, else ``$XDG_CACHE_HOME/lines3d``, else ``~/.cache/lines3d``.
+Size: ``$LINES3D_CACHE_SIZE`` bytes (suffixes K, M, G; default 1G); ``0`` turns the cache off.
+
+Example
+-------
+>>> import lines3d, tempfile
+>>> cache = DiskCache(tempfile.mkdtemp())
+>>> mesh = lines3d.examples.mesh("torus")
+>>> mesh.use_cache(cache)
+>>> c = mesh.curvature(45.0, 0.0)                      # computed, then stored
+>>> again = lines3d.Mesh(mesh.vertices, mesh.faces)
+>>> again.use_cache(cache)
+>>> bool(np.array_equal(again.curvature(45.0, 0.0).k1, c.k1)), cache.hits  # smooth surface, curvature: from disk
+(True, 2)
+"""
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import re
+import tempfile
+
+import numpy as np
+
+from .errors import OptionError
+
+log = logging.getLogger("lines3d")
+
+#: Bump when what an entry holds, or how it is computed, changes in a way the key does not see.
+FORMAT = 1
+
+#: Default bound on the cache folder, in bytes.
+DEFAULT_LIMIT = 1 << 30
+
+_SOURCES = ("mesh.py", "curvature.py", "diskcache.py")  # the code behind the cached fields
+_code_hash = None
+
+
+def default_dir() -> str:
+    """``$LINES3D_CACHE_DIR``, else ``$XDG_CACHE_HOME/lines3d``, else ``~/.cache/lines3d``."""
+    if os.environ.get("LINES3D_CACHE_DIR"):
+        return os.environ["LINES3D_CACHE_DIR"]
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "lines3d")
+
+
+def parse_size(text) -> int:
+    """Bytes from ``1073741824``, ``500M``, ``2G``, ``64k`` (powers of 1024); ``0`` is off."""
+    m = re.fullmatch(r"\s*(\d+(?:\.\d*)?)\s*([kmg]?)i?b?\s*", str(text), re.I)
+    if not m:
+        raise OptionError(f"cache size must be a number of bytes like 500M or 2G, got {text!r}")
+    return int(float(m.group(1)) * 1024 ** " kmg".index(m.group(2).lower() or " "))
+
+
+def default_limit() -> int:
+    """``$LINES3D_CACHE_SIZE`` in bytes, else :data:`DEFAULT_LIMIT`."""
+    text = os.environ.get("LINES3D_CACHE_SIZE")
+    return DEFAULT_LIMIT if text is None or not text.strip() else parse_size(text)
+
+
+class DiskCache:
+    """A folder of cached precompute entries, bounded to ``limit`` bytes (LRU).
+
+    Parameters
+    ----------
+    directory : str or path, optional
+        :func:`default_dir` if not given; created on first write.
+    limit : int, optional
+        Bytes; :func:`default_limit` if not given.
+
+    Attributes
+    ----------
+    hits, misses, writes, rejected : int
+        Counters since creation (``rejected``: unreadable entries that were deleted).
+    """
+
+    def __init__(self, directory=None, limit=None):
+        self.directory = os.fspath(directory) if directory is not None else default_dir()
+        self.limit = default_limit() if limit is None else int(limit)
+        if self.limit < 0:
+            raise OptionError(f"cache limit must be >= 0 bytes, got {self.limit}")
+        self.hits = self.misses = self.writes = self.rejected = 0
+
+    def __repr__(self):
+        return f"DiskCache({self.directory!r}, limit={self.limit})"
+
+    # --- keys ---------------------------------------------------------------------------------
+    @staticmethod
+    def digest(vertices, faces) -> str:
+        """Hex hash of a mesh's arrays (bytes, shapes and dtypes): the part of a key that is
+        costly (~0.1 s at 1M faces), computed once per mesh."""
+        h = hashlib.blake2b(digest_size=20)
+        for a in (vertices, faces):
+            a = np.ascontiguousarray(a)
+            h.update(repr((a.shape, a.dtype.str)).encode())
+            h.update(memoryview(a).cast("B"))
+        return h.hexdigest()
+
+    @staticmethod
+    def key(kind, digest, **options) -> str:
+        """Hex key of one entry: ``kind``, the mesh :meth:`digest`, ``options`` (sorted),
+        :data:`FORMAT`, the lines3d and libigl versions and the cached code."""
+        text = repr((FORMAT, kind, digest, sorted(options.items()), _versions()))
+        return hashlib.blake2b(text.encode(), digest_size=20).hexdigest()
+
+    def path(self, key) -> str:
+        return os.path.join(self.directory, f"{key}.npz")
+
+    # --- read / write -------------------------------------------------------------------------
+    def get(self, key):
+        """The arrays stored under ``key`` (a dict), or None: missing, or unreadable (then deleted)."""
+        path = self.path(key)
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                data = {name: z[name] for name in z.files}
+            if str(data.pop("__key__", "")) != key:
+                raise ValueError("the entry holds another key")
+        except FileNotFoundError:
+            self.misses += 1
+            return None
+        except Exception as exc:  # truncated, corrupt, not a zip, wrong content: a miss, never an error
+            self.misses += 1
+            self.reject(key, exc)
+            return None
+        self.hits += 1
+        try:
+            os.utime(path)  # recently used
+        except OSError:
+            pass
+        return data
+
+    def reject(self, key, why=""):
+        """Delete the entry ``key`` (unreadable, or its content did not fit its mesh)."""
+        self.rejected += 1
+        log.info("ignoring the unreadable cache entry %s (%s)", self.path(key), why)
+        try:
+            os.remove(self.path(key))
+        except OSError:
+            pass
+
+    def put(self, key, arrays) -> bool:
+        """Store ``arrays`` (dict of name -> array) under ``key`` atomically, then evict to the
+        limit. Returns whether it was stored; a failure to write is logged, never raised."""
+        arrays = {name: np.asarray(a) for name, a in arrays.items()}
+        if any(a.dtype.hasobject for a in arrays.values()):
+            raise TypeError("the disk cache stores plain arrays only")
+        size = sum(a.nbytes for a in arrays.values())
+        if self.limit <= 0 or size > self.limit:
+            return False
+        tmp = None
+        try:
+            os.makedirs(self.directory, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=f".{key}.", suffix=".tmp", dir=self.directory)
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(fh, __key__=np.array(key), **arrays)
+            os.replace(tmp, self.path(key))
+            tmp = None
+        except OSError as exc:
+            log.warning("could not write the cache entry %s: %s", self.path(key), exc)
+            return False
+        finally:
+            if tmp is not None:
+                try:
+                    os.remove(tmp)
+                except OSError:
+                    pass
+        self.writes += 1
+        self.evict()
+        return True
+
+    def entries(self):
+        """[(path, bytes, mtime)] of the entries, oldest first."""
+        out = []
+        try:
+            names = os.listdir(self.directory)
+        except OSError:
+            return out
+        for name in names:
+            if name.endswith(".npz"):
+                p = os.path.join(self.directory, name)
+                try:
+                    st = os.stat(p)
+                except OSError:  # removed meanwhile by another process
+                    continue
+                out.append((p, st.st_size, st.st_mtime))
+        return sorted(out, key=lambda e: e[2])
+
+    def total_bytes(self) -> int:
+        return sum(e[1] for e in self.entries())
+
+    def evict(self):
+        """Delete the least recently used entries until at most ``limit`` bytes remain."""
+        entries = self.entries()
+        total = sum(e[1] for e in entries)
+        for path, size, _ in entries:
+            if total <= self.limit:
+                break
+            try:
+                os.remove(path)
+            except OSError:
+                pass
+            total -= size
+
+    def clear(self):
+        """Delete every entry."""
+        for path, _, _ in self.entries():
+            try:
+                os.remove(path)
+            except OSError:
+                pass
+
+
+def resolve(cache):
+    """A DiskCache or None from the ``cache=`` argument of the API.
+
+    None or False: no cache. True: the default folder and limit (None when the limit is 0).
+    A path: that folder. A DiskCache: itself.
+    """
+    if cache is None or cache is False:
+        return None
+    if isinstance(cache, DiskCache):
+        return cache
+    if cache is True:
+        c = DiskCache()
+        return c if c.limit > 0 else None
+    if isinstance(cache, (str, os.PathLike)):
+        return DiskCache(cache)
+    raise OptionError(f"cache must be True, False, None, a folder or a DiskCache, got {type(cache).__name__}")
+
+
+def _versions():
+    global _code_hash
+    if _code_hash is None:
+        h = hashlib.blake2b(digest_size=12)
+        here = os.path.dirname(os.path.abspath(__file__))
+        for name in _SOURCES:
+            with open(os.path.join(here, name), "rb") as fh:
+                h.update(fh.read())
+        try:
+            from importlib.metadata import version
+
+            igl = version("libigl")
+        except Exception:  # not installed as a distribution: the code hash still applies
+            igl = "?"
+        from . import __version__
+
+        _code_hash = (__version__, igl, h.hexdigest())
+    return _code_hash

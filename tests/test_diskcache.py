@@ -1,0 +1,244 @@
+"""The disk cache of precomputed fields: hits skip the work, keys are never stale, the folder stays
+bounded, bad files are ignored and replaced, concurrent writers leave one whole entry."""
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+import lines3d
+import meshes
+from lines3d import diskcache
+from lines3d.diskcache import DiskCache
+from lines3d import mesh as mesh_module
+from lines3d.mesh import Curvature
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture(scope="module")
+def torus():
+    V, F = meshes.torus(nu=40, nv=16)
+    return meshes.perturb(V, F, jitter=0.02, seed=1)[0], F
+
+
+def cached_mesh(V, F, cache):
+    mesh = lines3d.Mesh(V, F)
+    mesh.use_cache(cache)
+    return mesh
+
+
+def test_second_mesh_loads_instead_of_computing(torus, tmp_path):
+    cache = DiskCache(tmp_path)
+    first = cached_mesh(*torus, cache).curvature(45.0, 2.0)
+    assert (cache.hits, cache.misses, cache.writes) == (0, 2, 2)  # smooth surface, curvature
+    computed = Curvature.computed
+    mesh = cached_mesh(*torus, cache)
+    again = mesh.curvature(45.0, 2.0)
+    assert Curvature.computed == computed, "a hit must not recompute curvature"
+    assert (cache.hits, cache.misses, cache.writes) == (2, 2, 2)
+    for name in ("k1", "k2", "e1", "e2", "C"):
+        assert np.array_equal(getattr(again, name), getattr(first, name)), name
+    assert again.feature_size == first.feature_size
+    s, fresh = mesh.smooth_surface(45.0), lines3d.Mesh(*torus).smooth_surface(45.0)
+    for name in ("faces", "parent", "vertices", "normals", "edges", "face_edges", "edge_face_count"):
+        assert np.array_equal(getattr(s, name), getattr(fresh, name)), name
+    assert not s.faces.flags.writeable and not again.k1.flags.writeable
+    # the same drawing, byte for byte
+    cam = lines3d.Camera.fit(mesh, direction=(0.3, 0.5, 1))
+    kinds = ["contours", "suggestive_contours", "ridges", "apparent_ridges"]
+    assert lines3d.extract(mesh, cam, lines=kinds).svg() == lines3d.extract(lines3d.Mesh(*torus), cam,
+                                                                            lines=kinds).svg()
+
+
+def test_no_cache_by_default(torus, tmp_path):
+    mesh = lines3d.Mesh(*torus)
+    assert mesh._disk_cache is None
+    mesh.curvature(45.0, 0.0)
+    assert diskcache.resolve(None) is None and diskcache.resolve(False) is None
+
+
+def test_any_change_is_a_new_key(torus, tmp_path):
+    V, F = torus
+    cache = DiskCache(tmp_path)
+    cached_mesh(V, F, cache).curvature(45.0, 2.0)
+    computed = Curvature.computed
+
+    def misses(V, F, angle=45.0, smoothing=2.0):
+        before = cache.misses
+        cached_mesh(V, F, cache).curvature(angle, smoothing)
+        return cache.misses - before
+
+    W = V.copy()
+    W[7, 1] = np.nextafter(W[7, 1], np.inf)  # one ulp of one coordinate
+    assert misses(W, F) == 2
+    G = F.copy()
+    G[3] = G[3, [1, 2, 0]]  # the same triangle, its corners listed from another one
+    assert misses(V, G) == 2
+    assert misses(V, F, smoothing=1.5) == 1  # the smooth surface does not depend on smoothing
+    assert misses(V, F, angle=30.0) == 2
+    assert misses(V, F) == 0
+    assert Curvature.computed == computed + 4
+    key = DiskCache.key("curvature", DiskCache.digest(V, F), crease_angle=45.0, smoothing=2.0)
+    assert DiskCache.key("curvature", DiskCache.digest(V, F), crease_angle=45.0, smoothing=2.0) == key
+    assert DiskCache.key("curvature", DiskCache.digest(V.astype(np.float32), F), crease_angle=45.0,
+                         smoothing=2.0) != key  # the dtype counts too
+
+
+def test_format_version_and_code_change_the_key(torus, monkeypatch):
+    digest = DiskCache.digest(*torus)
+    key = DiskCache.key("curvature", digest, smoothing=2.0)
+    monkeypatch.setattr(diskcache, "FORMAT", diskcache.FORMAT + 1)
+    assert DiskCache.key("curvature", digest, smoothing=2.0) != key
+    monkeypatch.undo()
+    version, igl, code = diskcache._versions()
+    monkeypatch.setattr(diskcache, "_code_hash", (version, igl, code + "0"))  # an edited mesh.py or curvature.py
+    assert DiskCache.key("curvature", digest, smoothing=2.0) != key
+    monkeypatch.setattr(diskcache, "_code_hash", (version + ".1", igl, code))
+    assert DiskCache.key("curvature", digest, smoothing=2.0) != key
+
+
+def _entry(n, value=0.0):
+    return {"a": np.full(n, value)}
+
+
+def test_eviction_keeps_the_folder_under_its_limit_least_recently_used_first(tmp_path):
+    one = 8 * 10_000
+    cache = DiskCache(tmp_path, limit=int(3.5 * one))  # room for three entries (plus the zip headers)
+    keys = [f"{i:040x}" for i in range(5)]
+    for i, key in enumerate(keys[:3]):
+        assert cache.put(key, _entry(10_000, i))
+        os.utime(cache.path(key), (1000 + i, 1000 + i))  # distinct ages, oldest first
+    assert cache.get(keys[0]) is not None  # used: now the most recent
+    for key in keys[3:]:  # two more: the two least recently used go
+        cache.put(key, _entry(10_000))
+        assert cache.total_bytes() <= cache.limit
+    left = {os.path.basename(p)[:-4] for p, _, _ in cache.entries()}
+    assert len(left) == 3 and keys[0] in left and not {keys[1], keys[2]} & left
+    assert not cache.put("f" * 40, _entry(100_000))  # larger than the whole limit: not stored
+    assert cache.total_bytes() <= cache.limit
+
+
+def test_size_limit_from_environment(monkeypatch, tmp_path):
+    assert diskcache.parse_size("500M") == 500 * 2**20 and diskcache.parse_size("2G") == 2 * 2**30
+    assert diskcache.parse_size("4096") == 4096 and diskcache.parse_size("64k") == 65536
+    with pytest.raises(lines3d.OptionError, match="cache size"):
+        diskcache.parse_size("lots")
+    monkeypatch.setenv("LINES3D_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("LINES3D_CACHE_SIZE", "0")
+    assert diskcache.resolve(True) is None  # 0 turns it off
+    monkeypatch.setenv("LINES3D_CACHE_SIZE", "3M")
+    c = diskcache.resolve(True)
+    assert c.limit == 3 * 2**20 and c.directory == str(tmp_path)
+    monkeypatch.delenv("LINES3D_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert diskcache.default_dir() == str(tmp_path / "xdg" / "lines3d")
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage", "empty", "other key", "pickle", "misfit"])
+def test_a_bad_entry_is_ignored_and_replaced(torus, tmp_path, damage):
+    V, F = torus
+    cache = DiskCache(tmp_path)
+    good = cached_mesh(V, F, cache).curvature(45.0, 0.0)
+    key = DiskCache.key("curvature", DiskCache.digest(V, F), crease_angle=45.0, smoothing=0.0)
+    path = cache.path(key)
+    data = open(path, "rb").read()
+    if damage == "truncate":
+        open(path, "wb").write(data[: len(data) // 2])
+    elif damage == "garbage":
+        open(path, "wb").write(os.urandom(len(data)))
+    elif damage == "empty":
+        open(path, "wb").close()
+    elif damage == "other key":
+        np.savez(path, __key__=np.array("0" * 40), **good.arrays())
+    elif damage == "pickle":  # an object array would need pickle to load: refused, never run
+        np.savez(path, __key__=np.array(key), k1=np.array([print], dtype=object))
+    else:  # readable, right key, but arrays that do not fit the mesh
+        np.savez(path, __key__=np.array(key), **dict(good.arrays(), k1=good.k1[:-1]))
+    computed = Curvature.computed
+    again = cached_mesh(V, F, cache).curvature(45.0, 0.0)
+    assert Curvature.computed == computed + 1 and cache.rejected == 1
+    assert np.array_equal(again.k1, good.k1)
+    hits = cache.hits
+    cached_mesh(V, F, cache).curvature(45.0, 0.0)  # replaced by a good entry
+    assert cache.hits == hits + 2 and Curvature.computed == computed + 1
+
+
+def test_load_caches_the_repair_too(tmp_path, monkeypatch):
+    V, F = meshes.torus(nu=30, nv=12)
+    F = meshes.flip_faces(F, 0.3, seed=2)[0]  # repair flips these back
+    path = tmp_path / "t.obj"
+    import trimesh
+
+    trimesh.Trimesh(V, F, process=False).export(path)
+    cache = DiskCache(tmp_path / "cache")
+    first = lines3d.load(path, cache=cache)
+    assert not np.array_equal(first.faces, F) and cache.writes == 1  # flipped back
+    def no_repair(*a, **k):
+        raise AssertionError("repair ran on a cache hit")
+
+    monkeypatch.setattr(mesh_module, "repair", no_repair)
+    second = lines3d.load(path, cache=cache)
+    assert cache.hits == 1 and second.repair_report == first.repair_report
+    assert np.array_equal(second.faces, first.faces) and second.cleaned() is second
+    second.curvature(45.0, 0.0)
+    computed = Curvature.computed
+    third = lines3d.load(path, cache=cache)
+    third.curvature(45.0, 0.0)
+    assert Curvature.computed == computed and cache.hits == 4  # repair, smooth surface, curvature
+
+
+_WRITER = textwrap.dedent("""
+    import sys, numpy as np
+    from lines3d.diskcache import DiskCache
+    cache = DiskCache(sys.argv[1])
+    a = np.arange(2_000_000, dtype=np.float64) * float(sys.argv[2])
+    for _ in range(6):
+        cache.put("e" * 40, {"a": a, "b": a[:10]})
+""")
+
+
+def test_concurrent_writers_leave_one_whole_entry(tmp_path):
+    """Writers of one key race (temporary file + atomic rename); a reader meanwhile sees a whole
+    entry of one writer or none, never a torn file, and no temporary file is left over."""
+    env = dict(os.environ, PYTHONPATH=ROOT)
+    procs = [subprocess.Popen([sys.executable, "-c", _WRITER, str(tmp_path), str(s)], env=env) for s in (1, 2, 3)]
+    cache = DiskCache(tmp_path)
+    seen = set()
+    while any(p.poll() is None for p in procs):
+        d = cache.get("e" * 40)
+        if d is not None:
+            s = d["a"][1]
+            assert np.array_equal(d["a"], np.arange(2_000_000) * s) and np.array_equal(d["b"], d["a"][:10])
+            seen.add(float(s))
+    assert all(p.wait() == 0 for p in procs)
+    assert cache.rejected == 0 and seen <= {1.0, 2.0, 3.0}
+    assert sorted(os.listdir(tmp_path)) == ["e" * 40 + ".npz"]
+    assert cache.get("e" * 40) is not None
+
+
+def test_cli_uses_the_cache_unless_told_not_to(tmp_path):
+    V, F = meshes.torus(nu=30, nv=12)
+    import trimesh
+
+    trimesh.Trimesh(V, F, process=False).export(tmp_path / "t.ply")
+    env = dict(os.environ, LINES3D_CACHE_DIR=str(tmp_path / "default"))
+
+    def draw(*extra):
+        r = subprocess.run([sys.executable, "-m", "lines3d", "draw", "t.ply", "-o", "t.svg", "--lines",
+                            "contours,ridges", *extra], cwd=tmp_path, env=env, capture_output=True, text=True,
+                           timeout=300)
+        assert r.returncode == 0, r.stderr
+        return open(tmp_path / "t.svg").read().replace(" ".join(["", *map(str, extra)]), "")  # the command is noted
+
+    def entries(folder):
+        return sorted(os.listdir(folder)) if os.path.isdir(folder) else []
+
+    plain = draw("--no-cache")
+    assert entries(tmp_path / "default") == []
+    assert draw() == plain
+    assert len(entries(tmp_path / "default")) == 3  # repair, smooth surface, curvature
+    assert draw() == plain  # from the cache: the same bytes
+    assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 3
