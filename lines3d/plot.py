@@ -16,9 +16,9 @@ Interface
     2. :func:`merge` (``merge_tolerance=0.5`` px, ``merge_kinds=False``): strokes of one kind whose ends
        are that close are joined (reversed as needed); a stroke whose two ends meet becomes a loop.
     3. :func:`drop_short` (``min_length=3.0`` px, as :func:`lines3d.extract`).
-    4. :func:`simplify` (``simplify_tolerance=0.1`` px, Douglas-Peucker; points flagged ``keep`` stay), then
-       :func:`trim_reversals` (``reversal_tolerance=1.0`` px): where a stroke doubles back (contours at
-       cusps), the part drawn twice is cut.
+    4. :func:`trim_reversals` (``reversal_tolerance=1.0`` px): where a stroke doubles back (contours at
+       cusps), the part drawn twice is cut; then :func:`simplify` (``simplify_tolerance=0.1`` px,
+       Douglas-Peucker; points flagged ``keep`` stay).
     5. :func:`order` (``order_strokes=True``, ``origin=(0, 0)``): layer by layer, greedy nearest neighbour
        with stroke reversal and the best start point of loops, then 2-opt, to cut pen-up travel.
 
@@ -701,14 +701,15 @@ def _polyline_distance(points, poly):
     return d.reshape(n, m).min(1)
 
 
-def trim_reversals(S: Strokes, tolerance=1.0, max_turn=155.0, simplify_tolerance=0.1) -> Strokes:
+def trim_reversals(S: Strokes, tolerance=1.0, max_turn=155.0, simplify_tolerance=None) -> Strokes:
     """Cut where an open stroke doubles back on itself.
 
     At a vertex where a stroke turns by more than ``max_turn`` degrees (contours do this at cusps, where
     the projected contour folds back), the shorter of the two arms runs back along the longer one. The
     part of it within ``tolerance`` px of the longer arm is removed (the rest, if any, becomes its own
     stroke), so no line is drawn twice. Loops are left alone. Strokes with no such vertex are untouched;
-    the others are cut on a copy densified to ``tolerance / 4`` and simplified again to ``simplify_tolerance``.
+    the others are cut on a copy densified to ``tolerance / 4`` (simplified again to ``simplify_tolerance`` if
+    given; :func:`process` runs this before :func:`simplify`, so every point stays on the original lines).
     """
     tol = _tolerance(tolerance, "reversal tolerance", allow_none=False)
     n = len(S.points)
@@ -726,7 +727,10 @@ def trim_reversals(S: Strokes, tolerance=1.0, max_turn=155.0, simplify_tolerance
     if not len(touched):
         return S
     rest_of_S = S.select(~np.isin(np.arange(len(S)), touched))
-    S = _densify(S.select(touched), tol / 4)
+    T = S.select(touched)
+    T.attrs["_index"] = np.arange(len(T.points), dtype=float)
+    S = _densify(T, tol / 4)
+    original = S.attrs.pop("_index") % 1 == 0  # the points of T; the inserted ones only place the cuts
     pieces, kind, hidden = [], [], []
     for i in range(len(S)):
         todo = [np.arange(S.offsets[i], S.offsets[i + 1])]
@@ -748,7 +752,9 @@ def trim_reversals(S: Strokes, tolerance=1.0, max_turn=155.0, simplify_tolerance
                     cut = short, long_, right, run
                     break
             if cut is None:  # sharp turns whose arms part at once are drawn as they are
-                pieces.append(idx), kind.append(S.kind[i]), hidden.append(S.hidden[i])
+                inner = original[idx]
+                inner[0] = inner[-1] = True  # a piece's ends stay, original or cut
+                pieces.append(idx[inner]), kind.append(S.kind[i]), hidden.append(S.hidden[i])
                 continue
             short, long_, right, run = cut
             keep_long = long_ if long_ is right else long_[::-1]
@@ -1236,7 +1242,7 @@ def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolera
     merge_kinds : bool or str, one layer for all kinds
     min_length : float or None
     simplify_tolerance : float or None
-    reversal_tolerance : float or None, see :func:`trim_reversals` (after simplification)
+    reversal_tolerance : float or None, see :func:`trim_reversals` (before simplification)
     order_strokes : bool, run :func:`order` (from ``origin``, the pen's home; None: anywhere)
 
     Returns
@@ -1264,12 +1270,12 @@ def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolera
         S = timed("merge", merge, S, opts["merge_tolerance"] or 0.0, merge_kinds)
     if opts["min_length"]:
         S = timed("drop_short", drop_short, S, opts["min_length"])
-    if opts["simplify_tolerance"] is not None:
-        S = timed("simplify", simplify, S, opts["simplify_tolerance"])
     if opts["reversal_tolerance"]:
-        S = timed("reversals", trim_reversals, S, opts["reversal_tolerance"], 155.0, opts["simplify_tolerance"])
+        S = timed("reversals", trim_reversals, S, opts["reversal_tolerance"])
         if opts["min_length"]:
             S = drop_short(S, opts["min_length"])
+    if opts["simplify_tolerance"] is not None:
+        S = timed("simplify", simplify, S, opts["simplify_tolerance"])
     if order_strokes:
         S = timed("order", order, S, origin)
     report["after"] = stats(S)

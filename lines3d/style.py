@@ -1,16 +1,23 @@
-"""Styles, page layout and the plotter-ready SVG writer.
+"""Styles, page layout and the SVG writer: the one output path of :meth:`lines3d.Drawing.svg`,
+``png`` and ``json``.
 
 Interface
 ---------
-``render_svg(strokes_by_layer, style=None, page=None, metadata=None) -> str``
+``plot_strokes(drawing, style=None, hidden=None, kinds=None, **process_options)``
+    ``(Style, Strokes, layers, report)``: :meth:`Strokes.from_drawing` -> the style's ``min_strength``
+    -> :func:`lines3d.plot.process`; ``layers`` lists every (hidden, kind) layer, empty ones included.
+``layout(strokes_by_layer, style=None, page=None, layers=None) -> Layout``
+    The strokes styled (per-point width and opacity, dashes) and placed on the page: what both the
+    SVG writer (:func:`svg_text`) and the PNG preview (:func:`lines3d.png.render_layout`) draw.
+``render_svg(strokes_by_layer, style=None, page=None, metadata=None, layers=None) -> str``
     SVG text. ``strokes_by_layer`` is a :class:`~lines3d.plot.Strokes` (one layer per kind and
     visibility, hidden layers first, i.e. below) or a dict label -> Strokes (or list of (k, 2) px
     arrays), one layer each in dict order. ``style`` is anything :func:`get_style` takes; ``page`` is
     anything :func:`get_page` takes (default: the image's own size at 96 px per inch); ``metadata`` is
     a title str or a dict with ``title``, ``command`` and ``options`` (a dict).
-``plot_svg(drawing, style=None, page=None, metadata=None, hidden=None, kinds=None, **process_options)``
-    The one-shot path from a Drawing: :meth:`Strokes.from_drawing` -> :func:`lines3d.plot.process`
-    -> ``render_svg``. ``process_options`` are :func:`lines3d.plot.process`'s.
+``plot_layout(drawing, ...)``, ``plot_svg(drawing, style=None, page=None, metadata=None, hidden=None,
+kinds=None, **process_options)``
+    The one-shot paths from a Drawing: ``plot_strokes`` -> ``layout`` (-> ``svg_text``).
 ``get_style(spec) -> Style``
     A preset name (``PRESETS``: ``default``, ``plotter``, ``illustration``, ``debug``), a path to a
     ``.toml`` or ``.json`` file, a dict (the same keys as the files), or a Style.
