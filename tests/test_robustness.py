@@ -837,9 +837,9 @@ def _settings(n):
 
 def test_libigl_crash_on_axis_aligned_flat_patches_is_avoided():
     """libigl's principal_curvature segfaults within a few calls on this soup (three coplanar
-    triangles touching at vertices, normal and edges axis-aligned), as the soup property test found.
-    Mesh.curvature runs it on a turned, unit-size copy without zero-area faces. In a subprocess:
-    a regression would kill it, not the test session."""
+    triangles touching at vertices, normal and edges axis-aligned), as the soup property test found,
+    and on the FUZZ_LIBIGL_CRASHES below. lines3d only hands libigl a sanitized copy
+    (curvature.libigl_input). In a subprocess: a regression would kill it, not the test session."""
     import subprocess
     import sys
 
@@ -850,9 +850,27 @@ def test_libigl_crash_on_axis_aligned_flat_patches_is_avoided():
             "    c = lines3d.Mesh(V, F).curvature(45.0, 0.0)\n"
             "    assert np.isfinite(c.k1).all() and np.isfinite(c.e1).all()\n"
             "lines3d.extract((V, F), lines3d.Camera((0, 30, 0), (0, 0, 0), (0, 0, 1), width=40, height=30))\n"
+            f"for V, F in {FUZZ_LIBIGL_CRASHES!r}:\n"
+            "    for _ in range(10):\n"
+            "        out = lines3d.curvature.principal_curvature(V, F, np.tile([0, 0, 1.0], (len(V), 1)))\n"
+            "        assert all(np.isfinite(a).all() for a in out)\n"
+            "        lines3d.extract((V, F), lines3d.Camera((5, 30, 7), (0, 0, 0), width=40, height=30))\n"
             "print('ok')\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0 and r.stdout.strip() == "ok", (r.returncode, r.stderr[-500:])
+
+
+#: Soups on which raw ``igl.principal_curvature`` segfaulted at its first call (3 of 3 runs when the
+#: arrays came from an .npz; not always otherwise: libigl reads memory it should not, so the outcome
+#: depends on the heap). Found by fuzzing the public wrapper in subprocesses (6000 calls, no crash).
+FUZZ_LIBIGL_CRASHES = [
+    ([[0, 3, -7], [0, 3, -7], [-14, 3, -7], [-7, 3, -14], [-14, 3, 0], [7, 3, 0], [14, 3, -7], [7, 3, -14]],
+     [[2, 2, 7], [4, 6, 2], [4, 4, 4], [6, 3, 7], [5, 5, 6], [3, 3, 6], [6, 2, 7], [1, 5, 1]]),
+    ([[2, 3, -2], [-2, 3, -2], [2, 3, -2], [2, 3, 2], [-1, 3, -2], [0, 3, -2]],
+     [[5, 0, 2], [1, 0, 4], [4, 3, 5], [4, 1, 3]]),
+    ([[1, 2, -1], [2, 0, -1], [0, -1, 2], [2, 1, 0], [-1, 2, -1], [-1, 0, -1], [-2, -1, 0], [2, 2, 2], [2, 1, 0],
+      [-1, 0, -2], [-1, 1, 0]], [[5, 3, 10], [5, 8, 7], [1, 7, 1], [2, 7, 7], [10, 2, 6], [9, 9, 1]]),
+]
 
 
 def test_property_random_triangle_soups():
