@@ -91,6 +91,20 @@ def corner_areas(V, F):
     return out
 
 
+def face_cross(V, F):
+    """``(p1 - p0) x (p2 - p0)`` per face, ``(m, 3)``: twice the area along the winding normal.
+
+    Parameters
+    ----------
+    V : (n, 3) float
+    F : (m, 3) int, validated (indices are not checked here)
+    """
+    _compile()
+    out = np.empty((len(F), 3))
+    _face_cross_kernel(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64), out)
+    return out
+
+
 def principal_curvature(V, F, N):
     """Principal curvatures and directions per vertex (libigl quadric fit, radius 2).
 
@@ -669,6 +683,13 @@ def _corner_areas_kernel(V, F, out):
     for f in prange(F.shape[0]):
         p0, p1, p2 = _row(V, F[f, 0]), _row(V, F[f, 1]), _row(V, F[f, 2])
         out[f, 0], out[f, 1], out[f, 2] = _corner_area(_axpy(-1, p1, p2), _axpy(-1, p2, p0), _axpy(-1, p0, p1))
+
+
+@_kernel(parallel=True)
+def _face_cross_kernel(V, F, out):
+    for f in prange(F.shape[0]):
+        p0, p1, p2 = _row(V, F[f, 0]), _row(V, F[f, 1]), _row(V, F[f, 2])
+        out[f, 0], out[f, 1], out[f, 2] = _cross(_axpy(-1, p0, p1), _axpy(-1, p0, p2))
 
 
 @_kernel()

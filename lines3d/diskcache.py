@@ -127,8 +127,7 @@ class DiskCache:
         """The arrays stored under ``key`` (a dict), or None: missing, or unreadable (then deleted)."""
         path = self.path(key)
         try:
-            with np.load(path, allow_pickle=False) as z:
-                data = {name: z[name] for name in z.files}
+            data = _read(path)
             if str(data.pop("__key__", "")) != key:
                 raise ValueError("the entry holds another key")
         except FileNotFoundError:
@@ -242,6 +241,46 @@ def resolve(cache):
     if isinstance(cache, (str, os.PathLike)):
         return DiskCache(cache)
     raise OptionError(f"cache must be True, False, None, a folder or a DiskCache, got {type(cache).__name__}")
+
+
+def _read(path):
+    """The arrays of an uncompressed ``.npz``, memory-mapped read-only (no copy), each member's
+    CRC checked. Parses headers only (no pickle: object arrays are refused); ValueError (or
+    the zipfile / OS error) on anything else."""
+    import io
+    import mmap
+    import struct
+    import zipfile
+    import zlib
+
+    with open(path, "rb") as fh:
+        if os.fstat(fh.fileno()).st_size == 0:
+            raise ValueError("empty file")
+        mm = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+        z = zipfile.ZipFile(fh)  # the central directory: a truncated or foreign file fails here
+        infos = z.infolist()
+    out = {}
+    for info in infos:
+        if info.compress_type != zipfile.ZIP_STORED or not info.filename.endswith(".npy"):
+            raise ValueError(f"not a plain .npz member: {info.filename}")
+        sig, name_len, extra_len = struct.unpack_from("<4s22xHH", mm, info.header_offset)
+        if sig != b"PK\x03\x04":
+            raise ValueError("bad local header")
+        start = info.header_offset + 30 + name_len + extra_len
+        end = start + info.file_size
+        if end > len(mm) or zlib.crc32(memoryview(mm)[start:end]) != info.CRC:
+            raise ValueError(f"member {info.filename} is truncated or corrupt")
+        fp = io.BytesIO(mm[start:min(end, start + 1 << 17)])
+        version = np.lib.format.read_magic(fp)
+        read_header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+        shape, fortran, dtype = read_header(fp)
+        if dtype.hasobject:
+            raise ValueError("object arrays would need pickle")
+        offset = start + fp.tell()
+        if offset + int(np.prod(shape, dtype=np.int64)) * dtype.itemsize > end:
+            raise ValueError(f"member {info.filename} is shorter than its header says")
+        out[info.filename[:-4]] = np.ndarray(shape, dtype, buffer=mm, offset=offset, order="F" if fortran else "C")
+    return out
 
 
 def _versions():

@@ -245,7 +245,7 @@ class Mesh:
 
         self._disk_cache = diskcache.resolve(cache)
 
-    def _from_disk(self, kind, build, **options):
+    def _from_disk(self, kind, build=None, **options):
         """``(build(entry), None)`` on a disk-cache hit, else ``(None, (cache, key))`` to store
         the computed value under (``(None, None)`` without a disk cache). An entry that does
         not fit this mesh is deleted and counts as a miss."""
@@ -258,6 +258,8 @@ class Mesh:
         d = cache.get(key)
         if d is not None:
             try:
+                if build is None:  # one float array of one value per edge
+                    return _frozen(_fits(d["angles"], (len(self.edges),), None, "angles")), None
                 return build(d), None
             except (ValueError, KeyError, TypeError, IndexError) as exc:
                 cache.hits -= 1
@@ -271,8 +273,10 @@ class Mesh:
     # --- geometry -----------------------------------------------------------------
     @cached_property
     def _face_cross(self):
-        p = self.vertices[self.faces]
-        return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        """(m, 3) (p1 - p0) x (p2 - p0): twice the area along the normal (one kernel pass, no (m, 3, 3) copy)."""
+        from .curvature import face_cross
+
+        return face_cross(self.vertices, self.faces)
 
     @cached_property
     def face_normals(self):
@@ -309,6 +313,26 @@ class Mesh:
     # --- topology -----------------------------------------------------------------
     @cached_property
     def _topology(self):
+        names = ("edges", "face_edges", "count", "edge_faces", "consistent")
+        got, store = self._from_disk("topology", lambda d: self._topology_from(d, names))
+        if got is None:
+            got = self._compute_topology()
+            if store:
+                store[0].put(store[1], dict(zip(names, got)))
+        return got
+
+    def _topology_from(self, d, names):
+        m, e = len(self.faces), len(d["edges"])
+        shapes = dict(edges=((e, 2), len(self.vertices)), face_edges=((m, 3), e), count=((e,), 3 * m + 1),
+                      edge_faces=((e, 2), m))
+        out = [_frozen(_fits(d[k], *shapes[k], k)) for k in names[:4]]
+        out[3] = _frozen(_fits(out[3] + 1, (e, 2), m + 1, "edge_faces") - 1)  # -1 where absent
+        consistent = np.asarray(d["consistent"])
+        if consistent.shape != (e,) or consistent.dtype != bool:
+            raise ValueError("consistent: not (e,) bool")
+        return tuple(out) + (_frozen(consistent),)
+
+    def _compute_topology(self):
         edges, face_edges, count, order = _edge_topology(self.faces, with_order=True)
         first = np.concatenate([[0], np.cumsum(count)[:-1]])
         two = count >= 2
@@ -358,6 +382,9 @@ class Mesh:
         squared mean edge length) has no reliable normal, so its edges get 0 too: a needle
         face along an edge would otherwise draw that edge as a crease.
         """
+        got, store = self._from_disk("dihedral")
+        if got is not None:
+            return got
         f1, f2 = self.edge_faces[:, 0], self.edge_faces[:, 1]
         two = f2 >= 0
         n1 = self.face_normals[f1]
@@ -367,7 +394,10 @@ class Mesh:
         d = np.where(flip, -d, d)
         solid = self.face_areas > SLIVER_AREA * self.mean_edge_length ** 2
         ok = two & solid[f1] & solid[np.where(two, f2, f1)]
-        return _frozen(np.where(ok, np.arccos(np.clip(d, -1.0, 1.0)), 0.0))
+        angles = _frozen(np.where(ok, np.arccos(np.clip(d, -1.0, 1.0)), 0.0))
+        if store:
+            store[0].put(store[1], {"angles": angles})
+        return angles
 
     def crease_edges(self, angle):
         """(e,) bool: two-face edges whose dihedral deviation exceeds ``angle`` degrees."""
@@ -837,6 +867,14 @@ def load(path, cache=None) -> Mesh:
         raise MeshFileError(f"mesh file is empty: {path}")
     if ext == "glb":
         _check_glb(path, data)
+    fast = _read_binary_ply(path, data) if ext == "ply" else None
+    if fast is not None:  # a plain binary PLY of triangles: numpy alone, without importing trimesh (~2 s)
+        try:
+            mesh = Mesh(*fast)
+        except MeshError as exc:
+            raise MeshFileError(f"cannot read mesh file {path}: {exc}") from None
+        mesh.use_cache(cache)
+        return mesh.cleaned()
     import io
 
     import trimesh
@@ -860,6 +898,66 @@ def load(path, cache=None) -> Mesh:
         raise
     except MeshError as exc:
         raise MeshFileError(f"cannot read mesh file {path}: {exc}") from None
+
+
+_PLY_TYPES = {"char": "i1", "uchar": "u1", "short": "i2", "ushort": "u2", "int": "i4", "uint": "u4",
+              "float": "f4", "double": "f8", "int8": "i1", "uint8": "u1", "int16": "i2", "uint16": "u2",
+              "int32": "i4", "uint32": "u4", "float32": "f4", "float64": "f8"}
+
+
+def _read_binary_ply(path, data):
+    """(V (n, 3) float64, F (m, 3) int64) of a binary PLY holding a vertex element (scalar
+    properties, x y z among them) and then a face element of triangles (one integer list,
+    scalars beside it) and nothing else; None for any other PLY (trimesh reads those).
+
+    Raises MeshFileError when the data is shorter than the header declares.
+    """
+    end = data.find(b"end_header", 0, 65536)
+    if not data.startswith(b"ply") or end < 0:
+        return None
+    body = data.index(b"\n", end) + 1
+    lines = data[:end].decode("latin-1").splitlines()
+    if len(lines) < 2 or lines[1].split()[:2] not in (["format", "binary_little_endian"], ["format", "binary_big_endian"]):
+        return None
+    order = "<" if "little" in lines[1] else ">"
+    elements = []  # [name, count, [(prop, dtype or ("list", count dtype, item dtype))]]
+    for line in lines[2:]:
+        w = line.split()
+        if not w or w[0] in ("comment", "obj_info"):
+            continue
+        if w[0] == "element" and len(w) == 3 and w[2].isdigit():
+            elements.append([w[1], int(w[2]), []])
+        elif w[0] == "property" and elements and len(w) == 3 and w[1] in _PLY_TYPES:
+            elements[-1][2].append((w[2], order + _PLY_TYPES[w[1]]))
+        elif (w[0] == "property" and elements and len(w) == 5 and w[1] == "list" and w[2] in _PLY_TYPES
+              and w[3] in _PLY_TYPES):
+            elements[-1][2].append((w[4], ("list", order + _PLY_TYPES[w[2]], order + _PLY_TYPES[w[3]])))
+        else:
+            return None
+    if [e[0] for e in elements] != ["vertex", "face"]:
+        return None
+    (_, n, vprops), (_, m, fprops) = elements
+    if any(isinstance(t, tuple) for _, t in vprops) or not {"x", "y", "z"} <= {p for p, _ in vprops}:
+        return None
+    lists = [p for p, t in fprops if isinstance(t, tuple)]
+    if len(lists) != 1 or not np.dtype(dict(fprops)[lists[0]][2]).kind in "iu":
+        return None
+    fields = []
+    for p, t in fprops:  # a triangle list is a count and three items
+        fields += [(p + "#n", t[1]), (p, t[2], (3,))] if isinstance(t, tuple) else [(p, t)]
+    vdt, fdt = np.dtype([(p, t) for p, t in vprops]), np.dtype(fields)
+    have = len(data) - body
+    if have < n * vdt.itemsize + m * fdt.itemsize:
+        name, k = ("vertex", have // vdt.itemsize) if have < n * vdt.itemsize else \
+            ("face", (have - n * vdt.itemsize) // fdt.itemsize)
+        raise MeshFileError(f"mesh file {path} is truncated: its header declares {n if name == 'vertex' else m} "
+                            f"{name} elements, only {k} were read")
+    vert = np.frombuffer(data, vdt, n, body)
+    face = np.frombuffer(data, fdt, m, body + n * vdt.itemsize)
+    if m and not np.all(face[lists[0] + "#n"] == 3):
+        return None  # polygons (or a count that is not 3): trimesh triangulates them
+    V = np.stack([vert["x"], vert["y"], vert["z"]], axis=1).astype(np.float64)
+    return V, face[lists[0]].astype(np.int64)
 
 
 def weld(mesh: Mesh) -> Mesh:

@@ -27,3 +27,37 @@ def test_vertex_order_is_kept(tmp_path):
     mesh = lines3d.load(path)
     assert np.allclose(mesh.vertices, V[::-1])
     assert np.array_equal(mesh.faces, 3 - F)
+
+
+def test_binary_ply_is_read_like_trimesh_reads_it(tmp_path):
+    """Binary PLYs of triangles are read with numpy alone (no trimesh import): the same arrays as
+    trimesh's reader, for little and big endian, float and double, extra properties; polygons and
+    ASCII go to trimesh; a short file is refused as truncated."""
+    import io
+
+    import pytest
+
+    from lines3d.mesh import _read_binary_ply
+
+    rng = np.random.default_rng(0)
+    V, F = rng.normal(size=(30, 3)), rng.integers(0, 30, (40, 3))
+    colored = trimesh.Trimesh(V, F, process=False, vertex_colors=rng.integers(0, 255, (30, 4))).export(file_type="ply")
+    head = (b"ply\nformat binary_big_endian 1.0\nelement vertex 30\nproperty double x\nproperty double y\n"
+            b"property double z\nproperty float q\nelement face 40\nproperty uchar flags\n"
+            b"property list uchar uint vertex_indices\nend_header\n")
+    vd = np.zeros(30, [("x", ">f8"), ("y", ">f8"), ("z", ">f8"), ("q", ">f4")])
+    vd["x"], vd["y"], vd["z"] = V.T
+    fd = np.zeros(40, [("flags", "u1"), ("n", "u1"), ("v", ">u4", (3,))])
+    fd["n"], fd["v"] = 3, F
+    big = head + vd.tobytes() + fd.tobytes()
+    for data in (colored, big):
+        ours = _read_binary_ply("t.ply", data)
+        ref = trimesh.load(io.BytesIO(data), file_type="ply", process=False, force="mesh")
+        assert np.array_equal(ours[0], ref.vertices) and np.array_equal(ours[1], ref.faces)
+    assert np.array_equal(_read_binary_ply("t.ply", big)[0], V)
+    fd["n"][0] = 4
+    assert _read_binary_ply("t.ply", head + vd.tobytes() + fd.tobytes()) is None  # a quad: trimesh's job
+    assert _read_binary_ply("t.ply", trimesh.Trimesh(V, F, process=False).export(file_type="ply", encoding="ascii")) is None
+    (tmp_path / "short.ply").write_bytes(big[:-5])
+    with pytest.raises(lines3d.MeshFileError, match="truncated: its header declares 40 face elements, only 39"):
+        lines3d.load(tmp_path / "short.ply")
