@@ -211,9 +211,9 @@ def _process_options(args) -> dict:
             "order_strokes": not args.no_order}
 
 
-#: Options left out of the recorded command: where files go, and how the run reports.
+#: Options left out of the recorded command: where files go (the cache too), and how the run reports.
 _NOT_RECORDED = {"meshes", "example", "output", "keep_going", "verbose", "no_progress", "help", "_draw_parser",
-                 "style_obj", "page_obj", "command"}
+                 "style_obj", "page_obj", "command", "no_cache", "cache_dir"}
 
 
 def _command(args, label, path) -> list:

@@ -373,3 +373,14 @@ def test_progress_bar_only_on_a_terminal(tmp_path):
     assert r.returncode == 0 and r.stderr == "", "no bar when stderr is not a terminal"
     r = run("draw", "--example", "vase", "-o", tmp_path / "c.svg", "--no-progress", cwd=tmp_path)
     assert (tmp_path / "a.svg").read_bytes() == (tmp_path / "b.svg").read_bytes() == (tmp_path / "c.svg").read_bytes()
+
+
+def test_recorded_command_leaves_out_paths_and_reporting():
+    from lines3d.cli import _command, build_parser
+
+    args = build_parser().parse_args(["draw", "/some/where/part.obj", "-o", "/out/dir/", "-v", "--keep-going",
+                                      "--no-progress", "--no-cache", "--cache-dir", "/tmp/c", "--lines",
+                                      "contours", "--size", "640x480", "--hidden", "--simplify", "0.25"])
+    args.lines = args.lines.split(",")
+    assert _command(args, "/some/where/part.obj", "/some/where/part.obj") == \
+        ["lines3d", "draw", "part.obj", "--lines", "contours", "--size", "640x480", "--hidden", "--simplify", "0.25"]
