@@ -925,18 +925,25 @@ def test_two_points_in_the_eye_plane():
 # === size: no quadratic step ==========================================================================
 @pytest.mark.skipif(not LONG, reason="2M faces: set LINES3D_LONG=1")
 def test_two_million_faces_draw_in_linear_time():
-    """Contours of a 2M-face torus, against a 500k-face one measured in the same run: 4x the faces
-    must cost well under 16x the time (a quadratic step), here at most 8x; plus a generous bound."""
-    timings = {}
-    for nu in (500, 1000):
-        V, F = meshes.torus(1.0, 0.4, nu, nu)
-        t = time.perf_counter()
+    """Repair, curvature and contours of a 2M-face torus (from a soup, so the weld runs too) against
+    a 500k-face one in the same process: 4x the faces must cost well under 16x the CPU time (a
+    quadratic step). CPU time (all threads), not wall time: on the shared 2-core machine other jobs
+    made the wall ratio anything from 5x to 17x, the CPU ratio 4.7x to 8.2x (benchmarks/README.md,
+    "scaling", which also shows where the excess over 4x goes: fresh-allocation page faults)."""
+    def draw(nu):
+        V, F = meshes.soup(*meshes.torus(1.0, 0.4, nu, nu))
         mesh = lines3d.Mesh(V, F)
-        camera = lines3d.Camera.fit(mesh, direction=(0.3, 0.8, 0.5))
-        d = lines3d.extract(mesh, camera, lines=["contours", "boundaries"])
-        timings[len(F)] = time.perf_counter() - t
+        d = lines3d.extract(mesh, lines3d.Camera.fit(mesh, direction=(0.3, 0.8, 0.5)), lines=["contours", "boundaries"])
+        assert mesh.repair_report.welded_vertices == len(V) - nu * nu
         assert len(d.polylines("contours")) >= 2 and d.polylines("boundaries") == []
-    small, big = timings[500_000], timings[2_000_000]
-    print(f"contours: 500k faces {small:.1f} s, 2M faces {big:.1f} s, ratio {big / small:.2f}")
-    assert big / small < 8.0, timings
-    assert big < 300, timings
+
+    draw(20)  # numba's cache load and compilation are not part of the measurement
+    cpu, wall = {}, {}
+    for nu in (500, 1000):
+        t, c = time.perf_counter(), time.process_time()
+        draw(nu)
+        cpu[nu], wall[nu] = time.process_time() - c, time.perf_counter() - t
+    ratio = cpu[1000] / cpu[500]
+    print(f"500k faces {cpu[500]:.1f} s CPU ({wall[500]:.1f} s wall), 2M {cpu[1000]:.1f} s CPU "
+          f"({wall[1000]:.1f} s wall): CPU ratio {ratio:.2f} (linear 4, quadratic 16)")
+    assert ratio < 10.0, (cpu, wall)
