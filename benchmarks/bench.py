@@ -169,6 +169,19 @@ def timed_process(cmd, env):
 
 
 # ================================================================================= child processes
+def _cli_runs(cmd, env, svg, n, label):
+    """``n`` timed runs of a CLI command writing ``svg``: [{wall_s, rss_kb, svg_bytes}] of those that worked."""
+    runs = []
+    for i in range(n):
+        print(f"  [cli: {label} run {i + 1}/{n}]", file=sys.stderr, flush=True)
+        wall, rc, rss, err = timed_process(cmd, env)
+        if rc != 0 or not svg.exists():
+            print(f"  [cli failed: exit {rc}] {err}", file=sys.stderr)
+            continue
+        runs.append({"wall_s": wall, "rss_kb": rss, "svg_bytes": svg.stat().st_size})
+    return runs
+
+
 def _profile_rows(prof, top, roots=("lines3d",), extra=()):
     """Top functions of a cProfile run by inclusive time: lines3d's own functions, plus named extras."""
     import pstats
@@ -503,19 +516,15 @@ class Bench:
             return {}
         out_dir = Path(tempfile.mkdtemp(prefix="lines3d-bench-cli-"))
         svg = out_dir / "out.svg"
-        cmd = lines3d_command() + ["draw", str(path), "-o", str(svg), "--lines", ",".join(SIX)]
+        base = lines3d_command() + ["draw", str(path), "-o", str(svg), "--lines", ",".join(SIX)]
+        cmd = base + ["--no-cache"]  # cold: the disk cache of precomputed fields is not read
         env = child_env(self.args)
         res = {"name": name, "cmd": " ".join(cmd), "runs": []}
         print(f"  [cli: priming run on {name}]", file=sys.stderr, flush=True)
         res["priming"] = timed_process(cmd, env)[:3]  # fills numba's on-disk cache if the code changed
         n = 2 if self.q else self.reps
-        for i in range(n):
-            print(f"  [cli: cold run {i + 1}/{n}]", file=sys.stderr, flush=True)
-            wall, rc, rss, err = timed_process(cmd, env)
-            if rc != 0 or not svg.exists():
-                print(f"  [cli failed: exit {rc}] {err}", file=sys.stderr)
-                continue
-            res["runs"].append({"wall_s": wall, "rss_kb": rss, "svg_bytes": svg.stat().st_size})
+        res["runs"] = _cli_runs(cmd, env, svg, n, "cold")
+        res.update(self.cli_cached_runs(base, svg, env, n))
         with tempfile.TemporaryDirectory(prefix="lines3d-bench-numba-") as empty:
             print("  [cli: run with an empty numba cache (first-ever JIT compile)]", file=sys.stderr, flush=True)
             wall, rc, rss, err = timed_process(cmd, child_env(self.args, numba_cache_dir=empty))
@@ -523,6 +532,34 @@ class Bench:
         shutil.rmtree(out_dir, ignore_errors=True)
         self.results["cli"] = res
         return res
+
+    def cli_cached_runs(self, base, svg, env, n):
+        """The same command with the disk cache (lines3d.diskcache) in a fresh folder: one untimed run
+        fills it, then ``n`` timed runs load the precomputed fields from it."""
+        folder = tempfile.mkdtemp(prefix="lines3d-bench-diskcache-")
+        cmd = base + ["--cache-dir", folder]
+        out = {"cached_cmd": " ".join(cmd), "cached_runs": []}
+        print("  [cli: run filling the disk cache]", file=sys.stderr, flush=True)
+        out["cache_fill"] = timed_process(cmd, env)[:3]
+        out["cache_bytes"] = sum(f.stat().st_size for f in Path(folder).iterdir())
+        out["cached_runs"] = _cli_runs(cmd, env, svg, n, "cached")
+        shutil.rmtree(folder, ignore_errors=True)
+        return out
+
+    def cli_cached(self, res):
+        """Table row of the cached CLI runs (target <= 2 s at 1M)."""
+        walls = [r["wall_s"] for r in res.get("cached_runs", [])]
+        if not walls:
+            return
+        big = res["name"] == "igea_1M"
+        table(f"CLI with the disk cache: `lines3d draw {res['name']} ... --cache-dir DIR`, fresh process, wall time",
+              ["mesh", "cached s (median)", "min s", "runs", "cache-filling run s", "cache MB", "target", "met?"],
+              [[res["name"], sec(median(walls)), sec(min(walls)), len(walls), sec(res["cache_fill"][0]),
+                f"{res['cache_bytes'] / 1e6:.0f}", "<= 2 s (1M)" if big else "(1M only)",
+                ("met" if median(walls) <= 2 else "not met") if big else "-"]],
+              "The first run with an empty cache folder computes and stores the repair, edges, dihedral angles, "
+              "smooth surface and curvature (untimed here: 'cache-filling run'); the timed runs load them "
+              "(memory-mapped .npz) and do the rest as a cold run does: read the PLY, one view, SVG.")
 
     def cli(self):
         res = self.cli_runs()
@@ -538,7 +575,8 @@ class Bench:
               "Cold = a new process each run (interpreter start, imports, load, precompute, one view, SVG "
               "written); the numba on-disk cache is warm (an untimed priming run fills it) and so is the "
               "OS file cache. The empty-cache run points NUMBA_CACHE_DIR at an empty folder: every kernel "
-              "compiles, as on a user's very first run.")
+              "compiles, as on a user's very first run. Cold runs pass --no-cache (no disk cache of fields).")
+        self.cli_cached(res)
 
     def memory(self):
         res = self.cli_runs()
@@ -692,6 +730,10 @@ class Bench:
             rows.append([f"CLI draw, {c['name'].split('_')[1]}, cold", "Freestyle 11.8 s", "<= 8 s (1M)",
                          f"{w:.1f} s (empty JIT cache {c['empty_cache']['wall_s']:.1f} s)",
                          f"{w / 8:.1f}x" if big else "-", mark(w <= 8) if big else "n/a"])
+            if c.get("cached_runs"):
+                wc = median([x["wall_s"] for x in c["cached_runs"]])
+                rows.append([f"CLI draw, {c['name'].split('_')[1]}, with the disk cache", "-", "<= 2 s (1M)",
+                             f"{wc:.1f} s", f"{wc / 2:.1f}x" if big else "-", mark(wc <= 2) if big else "n/a"])
             rows.append([f"peak RSS, CLI draw, {c['name'].split('_')[1]}", "Freestyle 2.3 GB", "<= 1.5 GB (1M)",
                          f"{rss:.2f} GB", f"{rss / 1.5:.1f}x" if big else "-", mark(rss <= 1.5) if big else "n/a"])
         s = R["scaling"]

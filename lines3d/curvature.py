@@ -439,13 +439,15 @@ def bounding_sphere(V, directions=32, iterations=2000):
     z = 1 - 2 * i / directions
     phi = np.pi * (1 + 5 ** 0.5) * i
     dirs = np.stack([np.sqrt(1 - z * z) * np.cos(phi), np.sqrt(1 - z * z) * np.sin(phi), z], 1)
-    proj = dirs @ V.T  # (directions, n): row-wise reductions are fast
-    P = V[np.unique(np.concatenate([proj.argmax(1), proj.argmin(1)]))]
+    if not len(V):
+        return np.zeros(3), 0.0
+    _compile()
+    extremes = np.empty(2 * directions, np.int64)
+    _extreme_points(np.ascontiguousarray(V), dirs, extremes)  # one pass, no (directions, n) matrix
+    P = V[np.unique(extremes)]
     c = P.mean(0)
-    for k in range(1, iterations + 1):
-        far = P[np.argmax(((P - c) ** 2).sum(1))]
-        c = c + (far - c) / (k + 1)
-    return c, float(np.sqrt(((V - c) ** 2).sum(1).max()))
+    _badoiu_clarkson(P, c, iterations)
+    return c, float(np.sqrt(_farthest(np.ascontiguousarray(V), c)))
 
 
 def dir_curvature(k1, k2, e1, e2, x):
@@ -683,6 +685,45 @@ def _corner_areas_kernel(V, F, out):
     for f in prange(F.shape[0]):
         p0, p1, p2 = _row(V, F[f, 0]), _row(V, F[f, 1]), _row(V, F[f, 2])
         out[f, 0], out[f, 1], out[f, 2] = _corner_area(_axpy(-1, p1, p2), _axpy(-1, p2, p0), _axpy(-1, p0, p1))
+
+
+@_kernel()
+def _extreme_points(V, dirs, out):
+    """Indices of the first vertex of largest (out[:k]) and smallest (out[k:]) projection on each of
+    the k unit ``dirs``."""
+    k = dirs.shape[0]
+    hi, lo = np.full(k, -np.inf), np.full(k, np.inf)
+    out[:] = 0
+    for i in range(V.shape[0]):
+        for d in range(k):
+            t = V[i, 0] * dirs[d, 0] + V[i, 1] * dirs[d, 1] + V[i, 2] * dirs[d, 2]
+            if t > hi[d]:
+                hi[d], out[d] = t, i
+            if t < lo[d]:
+                lo[d], out[k + d] = t, i
+
+
+@_kernel()
+def _badoiu_clarkson(P, c, iterations):
+    """Move ``c`` (in place) a 1 / (k + 1) step toward the farthest point of P, k = 1 .. iterations."""
+    for k in range(1, iterations + 1):
+        best, far = -1.0, 0
+        for i in range(P.shape[0]):
+            d = (P[i, 0] - c[0]) ** 2 + (P[i, 1] - c[1]) ** 2 + (P[i, 2] - c[2]) ** 2
+            if d > best:
+                best, far = d, i
+        for q in range(3):
+            c[q] = c[q] + (P[far, q] - c[q]) / (k + 1)
+
+
+@_kernel()
+def _farthest(V, c):
+    """Largest squared distance from ``c`` to a row of V."""
+    best = 0.0
+    for i in range(V.shape[0]):
+        d = (V[i, 0] - c[0]) ** 2 + (V[i, 1] - c[1]) ** 2 + (V[i, 2] - c[2]) ** 2
+        best = max(best, d)
+    return best
 
 
 @_kernel(parallel=True)
