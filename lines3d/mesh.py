@@ -485,7 +485,8 @@ class RepairReport:
     duplicate_faces : int        faces dropped because an earlier face has the same three vertices
     flipped_faces : int          faces whose winding was reversed
     components : int             connected components over manifold edges
-    reversed_components : int    closed components turned outward (most of their faces faced inward)
+    reversed_components : int    components turned outward (most of their faces faced inward): closed
+                                 ones, and open ones that enclose their centroid (scans with holes)
     non_orientable_edges : int   manifold edges still inconsistent (Moebius-like components)
     unreferenced_vertices : int  vertices no face uses (kept; they do not affect drawings)
     """
@@ -514,7 +515,7 @@ class RepairReport:
         if self.duplicate_faces:
             out.append(f"dropped {self.duplicate_faces} duplicated faces")
         if self.flipped_faces:
-            why = (f", turning {self.reversed_components} inside-out closed components outward"
+            why = (f", turning {self.reversed_components} inside-out components outward"
                    if self.reversed_components else "")
             out.append(f"flipped {self.flipped_faces} faces for a consistent winding{why}")
         if self.non_orientable_edges:
@@ -585,6 +586,12 @@ def _face_keys_order(F, n):
     return order, repeat
 
 
+#: An open component is turned outward by its signed volume (about its centroid) when that is at least
+#: this fraction of the summed |tetrahedra|: it then encloses its centroid, like a scan with holes.
+#: Below it (sheets, height fields, bowls seen edge-on) the majority of the given winding is kept.
+OPEN_VOLUME_FRACTION = 0.5
+
+
 def _orient(mesh):
     """Per-face flips (m,) bool that orient each component coherently, plus counts.
 
@@ -592,8 +599,9 @@ def _orient(mesh):
     run the same way has parity 1. One breadth-first search from a virtual root joined to
     the first face of each component gives a spanning forest; the flip of a face is the
     parity of its tree path to its component's root, found by pointer jumping (log depth
-    vectorized steps). A closed component is then turned so its signed volume is positive,
-    an open one so that most of its faces keep their given winding.
+    vectorized steps). A closed component is then turned so its signed volume is positive; so is
+    an open one that encloses its centroid (OPEN_VOLUME_FRACTION); any other open one so that most
+    of its faces keep their given winding.
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import breadth_first_order, connected_components
@@ -639,22 +647,26 @@ def _orient(mesh):
     count_at = mesh.edge_face_count[mesh.face_edges]  # (m, 3)
     open_comp = np.zeros(ncomp, bool)
     open_comp[label[(count_at != 2).any(axis=1)]] = True
-    closed = ~open_comp[label]
-    Fc, ref = F[closed], V[F[roots, 0]][label[closed]]  # a point of each face's component
-    q0, q1, q2 = (V[Fc[:, k]] - ref for k in range(3))
+    # signed volume of each component's faces seen from its centroid: exact and position-free for a
+    # closed one; for an open one (a scan with holes) it still tells outward from inward when the
+    # faces enclose the centroid, i.e. when |volume| is a good part of the summed |tetrahedra|
+    size = np.bincount(label, minlength=ncomp)
+    corner = V[F].mean(axis=1)  # face centroids (m, 3)
+    ref = np.stack([np.bincount(label, corner[:, k], minlength=ncomp) for k in range(3)], 1) / size[:, None]
+    q0, q1, q2 = (V[F[:, k]] - ref[label] for k in range(3))
     cx = q1[:, 1] * q2[:, 2] - q1[:, 2] * q2[:, 1]
     cy = q1[:, 2] * q2[:, 0] - q1[:, 0] * q2[:, 2]
     cz = q1[:, 0] * q2[:, 1] - q1[:, 1] * q2[:, 0]
     vol6 = q0[:, 0] * cx + q0[:, 1] * cy + q0[:, 2] * cz
-    vol6 = np.where(flips[closed], -vol6, vol6)
-    size = np.bincount(label, minlength=ncomp)
-    volume = np.bincount(label[closed], vol6, minlength=ncomp)
-    scale = np.bincount(label[closed], np.abs(vol6), minlength=ncomp)
+    vol6 = np.where(flips, -vol6, vol6)
+    volume = np.bincount(label, vol6, minlength=ncomp)
+    scale = np.bincount(label, np.abs(vol6), minlength=ncomp)
     flipped = np.bincount(label, flips, minlength=ncomp)
-    turn = np.where(~open_comp & (np.abs(volume) > 1e-9 * scale), volume < 0, 2 * flipped > size)
+    enclosing = np.where(open_comp, np.abs(volume) > OPEN_VOLUME_FRACTION * scale, np.abs(volume) > 1e-9 * scale)
+    turn = np.where(enclosing, volume < 0, 2 * flipped > size)
     flips ^= turn[label]
     final = np.bincount(label, flips, minlength=ncomp)
-    reversed_closed = int((~open_comp & (2 * final > size)).sum())  # most of the faces were inward
+    reversed_closed = int((enclosing & (2 * final > size)).sum())  # most of the faces were inward
     still = odd[two] ^ (flips[a] != flips[b])
     return flips, ncomp, reversed_closed, int(still.sum())
 

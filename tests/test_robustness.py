@@ -947,3 +947,40 @@ def test_two_million_faces_draw_in_linear_time():
     print(f"500k faces {cpu[500]:.1f} s CPU ({wall[500]:.1f} s wall), 2M {cpu[1000]:.1f} s CPU "
           f"({wall[1000]:.1f} s wall): CPU ratio {ratio:.2f} (linear 4, quadratic 16)")
     assert ratio < 10.0, (cpu, wall)
+
+
+# --- open components that enclose their centroid are turned outward ------------------------------
+
+
+def _contour_length(mesh, cam):
+    P = lines3d.extract(mesh, cam, lines=["contours"], visibility=False).lines("contours")
+    return float(P.lengths(cam.project(P.points)).sum())
+
+
+def test_inside_out_sphere_with_holes_is_turned_outward():
+    """A scan with holes, wound inside out (a game asset exported flipped): repair turns it outward.
+
+    Inside out, every normal points inward, kr changes sign and the kr >= 0 trim drops nearly the whole
+    contour (the flipped Stanford bunny kept 5% of its contour length before this was handled)."""
+    V, F = meshes.sphere(1.0, 4)
+    c = V[F].mean(axis=1)
+    F = F[(c[:, 2] < 0.8) & (np.abs(c[:, 0]) < 0.9)]  # a cap and two side holes cut away
+    cam = lines3d.Camera.fit(lines3d.Mesh(V, F), direction=(0.3, 0.4, 1.0))
+    outward = _contour_length(lines3d.Mesh(V, F), cam)
+    assert outward > 500  # px: the sphere's outline, less what the holes remove
+    fixed, report = repair(lines3d.Mesh(V, F[:, ::-1]))
+    np.testing.assert_allclose(fixed.face_normals, lines3d.Mesh(V, F).face_normals, atol=1e-12)  # all turned back
+    assert report.reversed_components == 1 and report.components == 1
+    assert _contour_length(fixed, cam) == pytest.approx(outward, rel=1e-9)
+
+
+def test_open_sheets_keep_their_winding():
+    """A height field (a wavy sheet) encloses nothing: its given winding is kept, either way round."""
+    n = 30
+    x, y = np.meshgrid(np.linspace(-1, 1, n), np.linspace(-1, 1, n), indexing="ij")
+    V = np.stack([x.ravel(), y.ravel(), 0.2 * np.sin(3 * x.ravel()) * np.cos(2 * y.ravel())], 1)
+    F = meshes.grid_faces(n, n, False, False)
+    for faces in (F, F[:, ::-1]):
+        fixed, report = repair(lines3d.Mesh(V, faces))
+        np.testing.assert_allclose(fixed.face_normals, lines3d.Mesh(V, faces).face_normals, atol=1e-12)
+        assert report.reversed_components == 0
