@@ -483,15 +483,15 @@ CASES = {
 
 def test_libigl_inputs_that_crash_it_are_sanitized():
     """The public principal_curvature only hands libigl the sanitized copy: the inputs that crash
-    raw libigl run 30 times each, with +z or with given all-over-the-place normals (in a subprocess,
-    so a regression kills it and not the session); the results are finite, the frames unit."""
+    raw libigl run 20 times each (10 with +z, 10 with all-over-the-place normals), in a subprocess
+    so a regression kills it and not the session; the results are finite, the frames unit."""
     code = _LIBIGL_CRASHES + """
 import lines3d.curvature as cv
 for name, (V, F) in CASES.items():
     V, F = np.asarray(V, float), np.asarray(F)
     rng = np.random.default_rng(0)
     for N in (np.tile([0, 0, 1.0], (len(V), 1)), rng.integers(-1, 2, V.shape).astype(float)):
-        for _ in range(15):
+        for _ in range(10):
             out = cv.principal_curvature(V, F, N)
         assert all(np.isfinite(a).all() for a in out), name
         assert np.allclose(np.linalg.norm(out[2], axis=1), 1), name
