@@ -966,19 +966,13 @@ def _improve(A, B, perm, flip, pen, nbr, kicks, seed=0):
 # The ordering kernels: plain Python until _compiled() replaces each by its numba compilation
 # (cached on disk), so importing this module does not import numba.
 _KERNELS = ("_sxy", "_exy", "_d", "_cost", "_reverse", "_relocate", "_touch", "_try_item", "_local_search")
-_IS_COMPILED = False
 
 
 def _compiled():
-    global _IS_COMPILED
-    if not _IS_COMPILED:
-        from numba import njit
+    """Compile (or load from the disk cache) the ordering kernels; returns this module's namespace."""
+    from ._jit import compile_kernels
 
-        g = globals()
-        for name in _KERNELS:
-            g[name] = njit(cache=True)(g[name])
-        _IS_COMPILED = True
-    return globals()
+    return compile_kernels(globals(), _KERNELS)
 
 
 def _sxy(A, B, perm, flip, i):
