@@ -61,3 +61,13 @@ def test_binary_ply_is_read_like_trimesh_reads_it(tmp_path):
     (tmp_path / "short.ply").write_bytes(big[:-5])
     with pytest.raises(lines3d.MeshFileError, match="truncated: its header declares 40 face elements, only 39"):
         lines3d.load(tmp_path / "short.ply")
+
+
+def test_obj_with_texture_coordinates_loads(tmp_path):
+    """trimesh reads an OBJ's vt through Pillow, which is why Pillow is a core dependency."""
+    path = tmp_path / "uv.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                    "f 1/1 2/2 3/3\nf 1/1 3/3 4/2\nf 1/1 4/2 2/2\nf 2/2 4/2 3/3\n")
+    mesh = lines3d.load(path)
+    assert len(mesh.faces) == 4 and len(mesh.vertices) == 4  # the seams of the texture are welded
+    assert not mesh.boundary_edges().any()
