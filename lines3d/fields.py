@@ -81,12 +81,6 @@ class ViewFields:
         """
         return self._frame[2], self._frame[3]
 
-    @cached_property
-    def sin2(self):
-        """(ns,) sin^2(theta) = u^2 + w2^2."""
-        u, w2 = self.frame_view
-        return u * u + w2 * w2
-
     @property
     def kr_sin2(self):
         """(ns,) radial curvature times sin^2(theta): k1 u^2 + k2 w2^2 (same zeros and sign as kr)."""
