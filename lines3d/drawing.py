@@ -1,14 +1,13 @@
 """extract(): mesh + camera -> Drawing, and the Drawing result itself."""
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .camera import Camera
 from .chain import Polylines, chain
-from .errors import CameraError, OptionError
+from .errors import CameraError, OptionError, nonnegative
 from .mesh import as_mesh
 
 #: Options of :func:`extract`: name -> (default, help with units). The CLI offers each as --name.
@@ -58,13 +57,7 @@ def _check_options(options):
     for key, value in options.items():
         if key not in DEFAULTS:
             raise OptionError(f"unknown option {key!r}; known options: {', '.join(DEFAULTS)}")
-        try:
-            value = float(value)
-        except (TypeError, ValueError):
-            raise OptionError(f"{key} must be a number, got {value!r}") from None
-        if not math.isfinite(value) or value < 0:
-            raise OptionError(f"{key} must be finite and >= 0, got {value!r}")
-        out[key] = value
+        out[key] = nonnegative(value, key)
     if out["min_strength"] > 1:
         raise OptionError(f"min_strength must be in [0, 1], got {out['min_strength']!r}")
     if not 0 < out["crease_angle"] <= 180:

@@ -27,3 +27,19 @@ class OptionError(Lines3dError):
 
 class OutputError(Lines3dError):
     """An output path cannot be written."""
+
+
+def nonnegative(value, name, number="a number", unit=""):
+    """``value`` as a float, or an OptionError naming ``name``: it must be a finite number >= 0.
+
+    number, unit : wording of the messages, e.g. "a number of pixels" and " px".
+    """
+    import math
+
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise OptionError(f"{name} must be {number}, got {value!r}") from None
+    if not math.isfinite(v) or v < 0:
+        raise OptionError(f"{name} must be finite and >= 0{unit}, got {value!r}")
+    return v

@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import OptionError
+from .errors import OptionError, nonnegative
 from .strokes import subdivision
 
 #: Which kind keeps a line that several kinds draw: earlier in this tuple wins. Kinds not listed
@@ -391,13 +391,7 @@ def _tangents(S: Strokes):
 def _tolerance(value, name, allow_none=True):
     if value is None and allow_none:
         return None
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise OptionError(f"{name} must be a number of pixels, got {value!r}") from None
-    if not math.isfinite(v) or v < 0:
-        raise OptionError(f"{name} must be finite and >= 0 px, got {value!r}")
-    return v
+    return nonnegative(value, name, "a number of pixels", " px")
 
 
 def _ranked_kinds(kinds, priority):
