@@ -14,6 +14,8 @@ from .mesh import as_mesh
 OPTIONS = {
     "crease_angle": (45.0, "dihedral deviation (degrees) above which an edge is a crease; vertex normals "
                            "are split there"),
+    "crease_min_length": (8.0, "drop connected crease networks shorter than this many mean edge lengths "
+                               "(scan noise; 0: keep all)"),
     "smoothing": (2.0, "smoothing width of the curvature tensor and its derivative, in mean edge lengths "
                        "(0: none)"),
     "sc_threshold": (0.01, "suggestive contours: keep tan(theta) D_w kr > t / fs^2 (DeCarlo 2004)"),

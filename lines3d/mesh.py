@@ -403,6 +403,33 @@ class Mesh:
         """(e,) bool: two-face edges whose dihedral deviation exceeds ``angle`` degrees."""
         return self.dihedral_angles > np.radians(angle)
 
+    def edge_networks(self, mask):
+        """The connected networks of the ``mask`` edges (edges joined at shared vertices).
+
+        Returns ``(length, count, closed)``, each ``(e,)`` and given at every edge in
+        ``mask`` for its network (0 / False elsewhere): the total length in mean edge
+        lengths, the number of edges, and whether the network has no free end (no vertex
+        with a single network edge).
+        """
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        idx = np.flatnonzero(mask)
+        length, count, closed = np.zeros(len(mask)), np.zeros(len(mask), np.int64), np.zeros(len(mask), bool)
+        if not len(idx):
+            return length, count, closed
+        e = self.edges[idx]
+        n = len(self.vertices)
+        _, label = connected_components(coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)),
+                                        directed=False)
+        net = label[e[:, 0]]
+        free = np.bincount(label[np.bincount(e.ravel(), minlength=n) == 1], minlength=n)
+        edge_length = np.linalg.norm(self.vertices[e[:, 0]] - self.vertices[e[:, 1]], axis=1)
+        length[idx] = np.bincount(net, edge_length, minlength=n)[net] / self.mean_edge_length
+        count[idx] = np.bincount(net, minlength=n)[net]
+        closed[idx] = free[net] == 0
+        return length, count, closed
+
     def boundary_edges(self):
         """(e,) bool: edges with exactly one face."""
         return self.edge_face_count == 1

@@ -213,3 +213,65 @@ def test_open_tube_boundaries_are_its_two_rims(tube):
         assert abs(abs(turn[-1] - turn[0]) - 2 * np.pi) < 1e-6
     assert sorted(tops) == [-1.0, 1.0]
     assert n_points(drawing.polylines("creases")) == 0  # 3.75-degree dihedrals
+
+
+# --- crease networks: scan noise is dropped, modelled creases stay -------------------------------
+def roof(ny):
+    """A roof z = -0.5 |x| over x in [-2, 2] (41 columns), ny rows 0.1 apart along the fold.
+
+    The fold x = 0 is one open crease network of ny - 1 edges, 53 degrees (2 atan 0.5)."""
+    V, F = meshes.height_field(lambda x, y: -0.5 * np.abs(x), -2.0, 2.0, 0.0, 0.1 * (ny - 1), 41, ny)
+    return _perturbed(V, F, seed=23)
+
+
+def fold_length(drawn, h):
+    return sum(np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in drawn) / h
+
+
+def test_short_open_crease_is_dropped_as_noise_and_kept_on_request():
+    """A fold 0.4 long (4 edges, ~3.3 h: h mixes the 0.1 grid edges and their diagonals) is shorter
+    than the default crease_min_length of 8 h: not drawn. With the filter off, or below its length,
+    it is drawn whole."""
+    mesh, h, rot = roof(5)
+    assert lines3d.DEFAULTS["crease_min_length"] == 8.0
+    cam = lines3d.Camera.fit(mesh, direction=(0.2, -1.0, 1.0))
+    assert n_points(lines3d.extract(mesh, cam, lines=["creases"], visibility=False).polylines("creases")) == 0
+    for t in (0.0, 3.0):
+        drawn = lines3d.extract(mesh, cam, lines=["creases"], visibility=False,
+                                crease_min_length=t).polylines("creases")
+        assert len(drawn) == 1 and fold_length(drawn, h) == pytest.approx(0.4 / h, rel=0.02)
+        assert np.abs((np.concatenate(drawn) @ rot)[:, 0]).max() / h <= ON_EDGE  # on the fold x = 0
+
+
+def test_long_open_crease_is_kept():
+    """The same fold over 40 edges (4.0 long, ~33 h) is far above the default: drawn whole."""
+    mesh, h, rot = roof(41)
+    drawn = lines3d.extract(mesh, lines3d.Camera.fit(mesh, direction=(0.2, -1.0, 1.0)), lines=["creases"],
+                            visibility=False).polylines("creases")
+    assert len(drawn) == 1 and fold_length(drawn, h) == pytest.approx(4.0 / h, rel=0.02)
+
+
+def test_short_closed_rim_is_kept(prism):
+    """A prism rim is closed: kept even when shorter than the minimum length (8 edges here)."""
+    mesh, h, rot = prism
+    drawn = lines3d.extract(mesh, _camera(), lines=["creases"], visibility=False, crease_angle=50.0,
+                            crease_min_length=100.0).polylines("creases")
+    assert len(drawn) == 2
+    check_rims(drawn, rot, h)
+
+
+def test_bunny_scan_noise_creases_are_dropped():
+    """The scanned bunny has no modelled crease: at 45 degrees its 131 crease networks are noise,
+    112 of them shorter than 4 h. The default keeps the few long ones (7 networks of 8 to 37 h): 36% of the
+    drawn crease length (310 h), in 35 polylines of 113."""
+    from conftest import shared_mesh
+
+    mesh = lines3d.load(shared_mesh("stanford-bunny.obj"))
+    cam = lines3d.Camera.fit(mesh, direction=(0.45, 0.35, 1.0))
+    every = lines3d.extract(mesh, cam, lines=["creases"], visibility=False, crease_min_length=0)
+    kept = lines3d.extract(mesh, cam, lines=["creases"], visibility=False)
+    h = mesh.mean_edge_length
+    print(f"bunny creases: {len(every.polylines('creases'))} polylines {fold_length(every.polylines('creases'), h):.0f} h "
+          f"-> {len(kept.polylines('creases'))} polylines {fold_length(kept.polylines('creases'), h):.0f} h")
+    assert fold_length(kept.polylines("creases"), h) < 0.4 * fold_length(every.polylines("creases"), h)
+    assert 0 < len(kept.polylines("creases")) <= 0.35 * len(every.polylines("creases"))

@@ -286,10 +286,9 @@ def test_bunny_default_svg_stroke_targets(bunny_svg):
     assert ratio <= TRAVEL_GATE
 
 
-#: The issue's target is 0.3. The default kinds on the scanned bunny include ~25 crease fragments of scan noise,
-#: each a separate pen-up trip, and the default output measures 0.52 (see the README's limitations), so the
-#: default path is gated against regressions only; the target itself is gated on contours and boundaries below.
-TRAVEL_GATE = 0.6
+#: The issue's target. The default kinds include creases; the scan-noise filter (crease_min_length) leaves the
+#: few long crease networks, and the default output measures 0.22 (0.52 before the filter).
+TRAVEL_GATE = 0.3
 
 
 def test_bunny_contours_meet_the_travel_target():
