@@ -144,7 +144,7 @@ def edge_segments(vertices, edges, mask, attrs=None):
                     {n: np.repeat(np.asarray(v)[idx, None], 2, axis=1) for n, v in (attrs or {}).items()})
 
 
-def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, attrs=None, face_mask=None):
+def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, attrs=None, face_mask=None, flat=0.0):
     """Segments of the maxima of a scalar along a direction field (ridge-like lines).
 
     At each vertex the field's derivative ``slope`` along the unit ``direction``
@@ -167,6 +167,9 @@ def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, att
     face_mask : (m,) bool, optional
         Faces allowed to produce segments. When given, it must already exclude the faces whose
         test ``g`` fails at all three corners (they would keep nothing).
+    flat : float
+        An edge with ``|slope_i| + |slope_j| <= flat`` is flat and holds no extremum (with the
+        default 0, an edge whose slope is exactly 0 at both ends).
 
     Returns
     -------
@@ -184,11 +187,11 @@ def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, att
     V = np.ascontiguousarray(vertices, dtype=np.float64)
     k = compiled()
     count = np.empty(len(idx), np.int64)
-    k["_extrema_count"](V, faces, slope, D, idx, count)
+    k["_extrema_count"](V, faces, slope, D, float(flat), idx, count)
     start = np.zeros(len(idx) + 1, np.int64)
     np.cumsum(count, out=start[1:])
     n = int(start[-1])
     pts, keys, face = np.empty((n, 2, 3)), np.empty((n, 2), np.int64), np.empty(n, np.int64)
     vals, keep = np.empty((n, 2, A.shape[0])), np.empty(n, bool)
-    k["_extrema"](V, faces, face_edges, slope, D, A, len(tests), idx, start, pts, keys, face, vals, keep)
+    k["_extrema"](V, faces, face_edges, slope, D, float(flat), A, len(tests), idx, start, pts, keys, face, vals, keep)
     return Segments(pts[keep], keys[keep], face[keep], {a: vals[keep, :, c] for c, a in enumerate(names)})

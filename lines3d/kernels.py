@@ -145,8 +145,12 @@ def _directional_gradient(G, direction, vf_offsets, vf_faces, mark, out):
             out[v] = (sx * direction[v, 0] + sy * direction[v, 1] + sz * direction[v, 2]) / w
 
 
-def _extrema_edge(V, slope, D, i, j):
-    """Does edge (i, j), i < j, hold a maximum? The slope vectors are T = slope * D (Ohtake 2004)."""
+def _extrema_edge(V, slope, D, flat, i, j):
+    """Does edge (i, j), i < j, hold a maximum? The slope vectors are T = slope * D (Ohtake 2004).
+
+    An edge with |slope_i| + |slope_j| <= flat is a flat field, not an extremum: no crossing."""
+    if abs(slope[i]) + abs(slope[j]) <= flat:
+        return False
     d0, d1, d2 = V[j, 0] - V[i, 0], V[j, 1] - V[i, 1], V[j, 2] - V[i, 2]
     ti = slope[i] * (D[i, 0] * d0 + D[i, 1] * d1 + D[i, 2] * d2)
     tj = slope[j] * (D[j, 0] * d0 + D[j, 1] * d1 + D[j, 2] * d2)
@@ -154,7 +158,7 @@ def _extrema_edge(V, slope, D, i, j):
     return dot <= 0.0 and not (ti < 0.0 and tj > 0.0)
 
 
-def _extrema_count(V, F, slope, D, faces, count):
+def _extrema_count(V, F, slope, D, flat, faces, count):
     """count[q] = segments face faces[q] yields: 1 for two crossed sides, 3 for three, else 0."""
     for q in prange(faces.shape[0]):
         t = faces[q]
@@ -163,11 +167,11 @@ def _extrema_count(V, F, slope, D, faces, count):
             i, j = F[t, k], F[t, (k + 1) % 3]
             if i > j:
                 i, j = j, i
-            hits += _extrema_edge(V, slope, D, i, j)
+            hits += _extrema_edge(V, slope, D, flat, i, j)
         count[q] = 1 if hits == 2 else (3 if hits == 3 else 0)
 
 
-def _extrema(V, F, FE, slope, D, A, tests, faces, start, out_pts, out_keys, out_face, out_attr, keep):
+def _extrema(V, F, FE, slope, D, flat, A, tests, faces, start, out_pts, out_keys, out_face, out_attr, keep):
     """Maxima crossings on the sides of ``faces`` (see isolines.extrema_crossings).
 
     A : (a, n) per-vertex attributes to interpolate, its last ``tests`` rows the tests that cut
@@ -186,7 +190,7 @@ def _extrema(V, F, FE, slope, D, A, tests, faces, start, out_pts, out_keys, out_
             i, j = F[t, k], F[t, (k + 1) % 3]
             if i > j:
                 i, j = j, i
-            if not _extrema_edge(V, slope, D, i, j):
+            if not _extrema_edge(V, slope, D, flat, i, j):
                 continue
             ni, nj = abs(slope[i]), abs(slope[j])
             lam = ni / (ni + nj) if ni + nj > 0 else 0.5

@@ -314,6 +314,35 @@ def test_open_cylinder_has_no_suggestive_contours_or_ridges():
     assert_clean(*failures)
 
 
+def test_exact_long_cylinder_has_no_ridges():
+    """An exact (unjittered) cylinder 8 radii long: its bounding sphere makes the default threshold
+    (0.1/fs = 0.5) pass k1 = 1 everywhere, and D_e1 k1 is rounding noise (~1e-15). That flat field holds
+    no extremum, so nothing is drawn away from the rims; before the flat-slope rule it drew noise ridges.
+    (A jittered long cylinder still draws noise ridges: README, known limitations.)"""
+    height = 8.0
+    V, F = meshes.cylinder(1.0, height, nu=120, nz=120)
+    mesh = lines3d.Mesh(V, F)
+    h = mesh.mean_edge_length
+    assert RV_T / mesh.curvature(D["crease_angle"], D["smoothing"]).feature_size < 1.0  # the threshold passes
+    inside = lambda p: np.abs(p[:, 2]) < height / 2 - BAND * h  # noqa: E731
+    drawing = lines3d.extract(mesh, persp_camera(np.array([6.0, 2.0, 5.0])), lines=["ridges", "valleys"],
+                              visibility=False)
+    assert_clean(negative("exact cylinder, 8 radii", drawing, ["ridges", "valleys"], h, inside))
+
+
+def test_bolt_shaft_has_no_ridges():
+    """The built-in bolt's shaft (an exact lathe cylinder, y in [-2.2, 0]) draws no ridges between its
+    ends; the ridge circles at the tip's equator and rim stay."""
+    mesh = lines3d.examples.mesh("bolt")
+    h = mesh.mean_edge_length
+    drawing = lines3d.extract(mesh, lines3d.Camera.fit(mesh, direction=(0.3, 0.5, 1.0)), lines=["ridges"],
+                              visibility=False)
+    shaft = lambda p: (p[:, 1] > -2.2 + BAND * h) & (p[:, 1] < -BAND * h) & (np.hypot(p[:, 0], p[:, 2]) > 0.45)  # noqa: E731
+    assert_clean(negative("bolt shaft", drawing, ["ridges"], h, shaft))
+    tip = [p for p in drawing.polylines("ridges") if np.all(p[:, 1] < -2.2 + BAND * h)]
+    assert sum(np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in tip) > 2 * np.pi * 0.3
+
+
 # --- wavy surface of revolution: ridge and valley circles ----------------------------------------
 # (a, b): GEOMETRY.md's example, and a sharper, deeper wave (crest |k| 10.8 against 3.2) whose ridges
 # clear the default threshold with margin even after smoothing has lowered the peaks

@@ -21,6 +21,16 @@ def suggestive_contours(fields):
                           attrs={"strength": strength})
 
 
+#: An edge whose |D_e1 k1| sums to at most FLAT times threshold / h over its two ends (threshold:
+#: the least k1 a ridge may have; h: mean edge length) is flat: the curvature is constant along e1
+#: there (an exact cylinder or surface of revolution) and its derivative is rounding-level noise, so
+#: the edge holds no ridge (GEOMETRY.md's pitfall). The built-in bolt drew 250 h of ridges in 39
+#: polylines without it, most on its shaft, and 54 h (the circle at its tip) with it. On genuine
+#: ridges (the test cases, the bunny and igea) the 1st percentile of that sum is 0.04 or more of
+#: the scale, 400 times the floor. Noise from jitter is far above it: see the README's limitations.
+FLAT = 1e-4
+
+
 def _ridges(fields, sign):
     s, c = fields.surface, fields.curvature
     threshold = fields.options["ridge_threshold"] / c.feature_size
@@ -28,7 +38,8 @@ def _ridges(fields, sign):
     ok = candidate_faces(s.faces, k, k - threshold, all_positive=True)
     strength = np.clip(np.divide(k - threshold, k, out=np.zeros_like(k), where=k > threshold), 0.0, 1.0)
     return extrema_crossings(s.vertices, s.faces, s.face_edges, sign * c.C[:, 0], c.e1, g=k - threshold,
-                             attrs={"strength": strength}, face_mask=ok)
+                             attrs={"strength": strength}, face_mask=ok,
+                             flat=FLAT * threshold / s.mean_edge_length)
 
 
 def ridges(fields):
