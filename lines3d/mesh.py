@@ -95,12 +95,14 @@ class SmoothSurface:
         parent[sid] = corner_vertex
         self.parent = _frozen(parent)
         self.vertices = _frozen(mesh.vertices[parent])
-        weighted = np.repeat(mesh._face_cross, 3, axis=0)  # normal * 2 area
-        acc = np.stack([np.bincount(sid, weighted[:, c], minlength=ns) for c in range(3)], axis=1)
+        from .meshkernels import compiled
+
+        k = compiled()
+        acc = np.empty((ns, 3))
+        k["_corner_sums"](sid, mesh._face_cross, acc)  # face normal * 2 area, summed per smooth vertex
         self.normals = _frozen(_unit(acc))
         self.edges, self.face_edges, self.edge_face_count = (_frozen(x) for x in _edge_topology(self.faces))
-        lengths = np.linalg.norm(self.vertices[self.edges[:, 0]] - self.vertices[self.edges[:, 1]], axis=1)
-        self.mean_edge_length = float(lengths.mean())
+        self.mean_edge_length = k["_edge_lengths"](self.vertices, self.edges) / max(len(self.edges), 1)
 
     def arrays(self):
         """The arrays that define this surface (for the disk cache; ``vertices`` follow from ``parent``)."""
@@ -194,23 +196,17 @@ class Curvature:
 def _edge_topology(faces, with_order=False):
     """Unique undirected edges (e, 2), face_edges (m, 3) for corners (k, k+1), faces per edge (e,).
 
-    With ``with_order``, also the half-edges (3m,) sorted by edge (stable), from the same sort.
+    Edges are sorted by (lower, higher) vertex. With ``with_order``, also the half-edges (3m,)
+    sorted by edge (stable), from the same linear-time grouping (meshkernels._edge_sort).
     """
-    a = faces.reshape(-1)
-    b = np.roll(faces, -1, axis=1).reshape(-1)
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    n = int(faces.max()) + 1 if faces.size else 1
-    key = lo * n + hi
-    order = np.argsort(key, kind="stable")  # one int64 sort serves unique edges and their half-edges
-    sorted_key = key[order]
-    new = np.empty(len(key), bool)
-    new[:1] = True
-    new[1:] = sorted_key[1:] != sorted_key[:-1]
-    inverse = np.empty(len(key), np.int64)
-    inverse[order] = np.cumsum(new) - 1
-    uniq = sorted_key[new]
-    edges = np.stack([uniq // n, uniq % n], axis=1)
-    out = edges, inverse.reshape(-1, 3), np.bincount(inverse, minlength=len(edges))
+    from .meshkernels import compiled
+
+    F = np.ascontiguousarray(faces, dtype=np.int64)
+    n = int(F.max()) + 1 if F.size else 1
+    order, inverse = np.empty(F.size, np.int64), np.empty(F.size, np.int64)
+    edges, count = np.empty((F.size, 2), np.int64), np.empty(F.size, np.int64)
+    ne = compiled()["_edge_sort"](F, n, order, inverse, edges, count)
+    out = edges[:ne].copy(), inverse.reshape(-1, 3), count[:ne].copy()
     return out + (order,) if with_order else out
 
 
@@ -370,8 +366,9 @@ class Mesh:
     @cached_property
     def mean_edge_length(self):
         """Mean length of the unique edges."""
-        e = self.edges
-        return float(np.linalg.norm(self.vertices[e[:, 0]] - self.vertices[e[:, 1]], axis=1).mean())
+        from .meshkernels import compiled
+
+        return compiled()["_edge_lengths"](self.vertices, self.edges) / max(len(self.edges), 1)
 
     @cached_property
     def dihedral_angles(self):
@@ -385,16 +382,13 @@ class Mesh:
         got, store = self._from_disk("dihedral")
         if got is not None:
             return got
-        f1, f2 = self.edge_faces[:, 0], self.edge_faces[:, 1]
-        two = f2 >= 0
-        n1 = self.face_normals[f1]
-        n2 = self.face_normals[np.where(two, f2, f1)]
-        flip = two & ~self._topology[4]  # a neighbour wound the other way: compare -n2
-        d = np.einsum("ij,ij->i", n1, n2)
-        d = np.where(flip, -d, d)
-        solid = self.face_areas > SLIVER_AREA * self.mean_edge_length ** 2
-        ok = two & solid[f1] & solid[np.where(two, f2, f1)]
-        angles = _frozen(np.where(ok, np.arccos(np.clip(d, -1.0, 1.0)), 0.0))
+        from .meshkernels import compiled
+
+        consistent = self._topology[4]  # False where the two faces wind the same way: compare -n2
+        angles = np.empty(len(self.edges))
+        compiled()["_dihedral"](self.face_normals, self.face_areas, self.edge_faces, consistent,
+                                SLIVER_AREA * self.mean_edge_length ** 2, angles)
+        angles = _frozen(angles)
         if store:
             store[0].put(store[1], {"angles": angles})
         return angles
@@ -623,53 +617,25 @@ def _orient(mesh):
     """Per-face flips (m,) bool that orient each component coherently, plus counts.
 
     The face graph links the two faces of every manifold edge; an edge whose two half-edges
-    run the same way has parity 1. One breadth-first search from a virtual root joined to
-    the first face of each component gives a spanning forest; the flip of a face is the
-    parity of its tree path to its component's root, found by pointer jumping (log depth
-    vectorized steps). A closed component is then turned so its signed volume is positive; so is
+    run the same way has parity 1. A union-find with parity over those links
+    (meshkernels._orient_faces) gives the components and each face's flip relative to its
+    component's root. A closed component is then turned so its signed volume is positive; so is
     an open one that encloses its centroid (OPEN_VOLUME_FRACTION); any other open one so that most
     of its faces keep their given winding.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import breadth_first_order, connected_components
+    from .meshkernels import compiled
 
+    k = compiled()
     F, V = mesh.faces, mesh.vertices
     m = len(F)
     f1, f2 = mesh.edge_faces[:, 0], mesh.edge_faces[:, 1]
     two = mesh.edge_face_count == 2
     odd = two & ~mesh._topology[4]  # the two faces wind the same way along the edge
     a, b = f1[two], f2[two]
-    # one graph edge per face pair (faces repeated without drop_duplicates share several edges,
-    # all of the same parity), no self-loops; weights 1 (keep) or 2 (flip), as 0 means no edge
-    lo, hi, w = np.minimum(a, b), np.maximum(a, b), odd[two].astype(np.int8) + 1
-    G = coo_matrix((w, (lo, hi)), shape=(m, m)).tocsr()  # sums repeated pairs
-    if G.nnz < len(lo) or (lo == hi).any():  # only without drop_degenerate / drop_duplicates
-        _, first = np.unique(lo * m + hi, return_index=True)
-        first = first[lo[first] != hi[first]]
-        lo, hi, w = lo[first], hi[first], w[first]
-        G = coo_matrix((w, (lo, hi)), shape=(m, m)).tocsr()
-    ncomp, label = connected_components(G, directed=False)
-    flips = np.zeros(m, bool)
-    roots = np.unique(label, return_index=True)[1]  # the first face of each component
-    if odd.any():
-        Gv = coo_matrix((np.concatenate([w, np.ones(len(roots), np.int8)]),
-                         (np.concatenate([lo, np.full(len(roots), m)]), np.concatenate([hi, roots]))),
-                        shape=(m + 1, m + 1)).tocsr()
-        Gs = Gv + Gv.T  # symmetric, so G[i, j] reads the edge either way
-        _, pred = breadth_first_order(Gs, m, directed=False, return_predecessors=True)
-        pred = pred[:m]
-        parent = np.where(pred >= 0, pred, m)
-        x = np.zeros(m + 1, np.int8)
-        x[:m] = np.asarray(Gs[np.arange(m), parent]).reshape(-1) - 1  # parity of the tree edge
-        x[roots] = 0
-        p = np.append(parent, m)
-        while True:  # pointer jumping: x[f] becomes the parity of the path f -> root
-            done = p[p] == p
-            if done.all():
-                break
-            x = x ^ x[p]
-            p = p[p]
-        flips = x[:m].astype(bool)
+    root, flips = np.empty(m, np.int64), np.empty(m, bool)
+    k["_orient_faces"](a, b, odd[two], m, root, flips)
+    roots, label = np.unique(root, return_inverse=True)
+    ncomp = len(roots)
     # closed components: all their edges have two faces
     count_at = mesh.edge_face_count[mesh.face_edges]  # (m, 3)
     open_comp = np.zeros(ncomp, bool)
@@ -678,16 +644,8 @@ def _orient(mesh):
     # closed one; for an open one (a scan with holes) it still tells outward from inward when the
     # faces enclose the centroid, i.e. when |volume| is a good part of the summed |tetrahedra|
     size = np.bincount(label, minlength=ncomp)
-    corner = V[F].mean(axis=1)  # face centroids (m, 3)
-    ref = np.stack([np.bincount(label, corner[:, k], minlength=ncomp) for k in range(3)], 1) / size[:, None]
-    q0, q1, q2 = (V[F[:, k]] - ref[label] for k in range(3))
-    cx = q1[:, 1] * q2[:, 2] - q1[:, 2] * q2[:, 1]
-    cy = q1[:, 2] * q2[:, 0] - q1[:, 0] * q2[:, 2]
-    cz = q1[:, 0] * q2[:, 1] - q1[:, 1] * q2[:, 0]
-    vol6 = q0[:, 0] * cx + q0[:, 1] * cy + q0[:, 2] * cz
-    vol6 = np.where(flips, -vol6, vol6)
-    volume = np.bincount(label, vol6, minlength=ncomp)
-    scale = np.bincount(label, np.abs(vol6), minlength=ncomp)
+    volume, scale = np.empty(ncomp), np.empty(ncomp)
+    k["_component_volumes"](V, np.ascontiguousarray(F, dtype=np.int64), label, flips, ncomp, volume, scale)
     flipped = np.bincount(label, flips, minlength=ncomp)
     enclosing = np.where(open_comp, np.abs(volume) > OPEN_VOLUME_FRACTION * scale, np.abs(volume) > 1e-9 * scale)
     turn = np.where(enclosing, volume < 0, 2 * flipped > size)

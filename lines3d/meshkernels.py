@@ -1,0 +1,187 @@
+"""Scalar per-mesh kernels (topology, orientation), compiled with numba on first use.
+
+Like :mod:`lines3d.kernels`, the functions are plain Python until :func:`compiled` replaces each
+by its numba compilation (disk-cached, see :mod:`lines3d._jit`). They are serial: each is one
+linear pass (a counting sort, a union-find), already a few tens of ms at 1M faces.
+"""
+import numpy as np
+
+from ._jit import compile_kernels
+
+_NAMES = ("_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths")
+#: Buckets (half-edges leaving one vertex) longer than this are sorted with a merge sort, not by insertion.
+_INSERTION_MAX = 32
+
+
+def compiled():
+    """Compile (or load from the disk cache) the kernels; returns this module's namespace."""
+    return compile_kernels(globals(), _NAMES)
+
+
+def _edge_sort(faces, n, order, inverse, edges, count):
+    """Group the half-edges of ``faces`` (m, 3) into undirected edges without a comparison sort.
+
+    Half-edge h = 3 f + k runs from corner k to corner k + 1 of face f; its key is (lo, hi), its
+    vertices in increasing order. ``order`` (3m,) gets the half-edges sorted by key, ties in index
+    order (a stable sort: a counting sort by lo, then a stable sort of each lo bucket by hi);
+    ``inverse`` (3m,) the rank of each half-edge's key among the distinct keys; ``edges`` (3m, 2) and
+    ``count`` (3m,), in their first rows, each distinct key and how many half-edges have it. Returns
+    the number of distinct keys (edges). ``n``: number of vertices (every index < n).
+    """
+    m3 = 3 * faces.shape[0]
+    lo = np.empty(m3, np.int64)
+    hi = np.empty(m3, np.int64)
+    for f in range(faces.shape[0]):
+        for k in range(3):
+            a, b = faces[f, k], faces[f, (k + 1) % 3]
+            h = 3 * f + k
+            if a < b:
+                lo[h], hi[h] = a, b
+            else:
+                lo[h], hi[h] = b, a
+    start = np.zeros(n + 1, np.int64)
+    for h in range(m3):
+        start[lo[h] + 1] += 1
+    for v in range(n):
+        start[v + 1] += start[v]
+    fill = start[:n].copy()
+    for h in range(m3):
+        v = lo[h]
+        order[fill[v]] = h
+        fill[v] += 1
+    for v in range(n):
+        s, e = start[v], start[v + 1]
+        if e - s > _INSERTION_MAX:
+            keys = np.empty(e - s, np.int64)
+            for i in range(s, e):
+                keys[i - s] = hi[order[i]]
+            idx = np.argsort(keys, kind="mergesort")  # stable
+            sorted_h = order[s:e][idx].copy()
+            order[s:e] = sorted_h
+            continue
+        for i in range(s + 1, e):  # stable insertion sort by hi
+            x = order[i]
+            key = hi[x]
+            j = i - 1
+            while j >= s and hi[order[j]] > key:
+                order[j + 1] = order[j]
+                j -= 1
+            order[j + 1] = x
+    ne = 0
+    for i in range(m3):
+        h = order[i]
+        if i == 0 or lo[h] != lo[order[i - 1]] or hi[h] != hi[order[i - 1]]:
+            edges[ne, 0], edges[ne, 1] = lo[h], hi[h]
+            count[ne] = 0
+            ne += 1
+        inverse[h] = ne - 1
+        count[ne - 1] += 1
+    return ne
+
+
+def _find(parent, parity, x):
+    """Root of x and the parity of x relative to it, compressing the path."""
+    r, p = x, 0
+    while parent[r] != r:
+        p ^= parity[r]
+        r = parent[r]
+    y, py = x, p
+    while parent[y] != y:  # point every node of the path at the root, with its own parity
+        nxt, pn = parent[y], py ^ parity[y]
+        parent[y], parity[y] = r, py
+        y, py = nxt, pn
+    return r, p
+
+
+def _orient_faces(f1, f2, odd, m, root, flips):
+    """Components and coherent orientation of the face graph (one edge per manifold mesh edge).
+
+    f1, f2 : (k,) the two faces of each manifold edge; odd : (k,) bool, the two wind the same way
+    along it (so one of them must flip). A union-find with parity: ``root`` (m,) gets each face's
+    component root (its lowest face index), ``flips`` (m,) bool whether the face flips relative to
+    that root. An odd cycle (a non-orientable surface) keeps the first parity that reached it.
+    """
+    parent = np.arange(m)
+    parity = np.zeros(m, np.uint8)
+    for e in range(f1.shape[0]):
+        ra, pa = _find(parent, parity, f1[e])
+        rb, pb = _find(parent, parity, f2[e])
+        if ra == rb:
+            continue
+        w = pa ^ pb ^ (1 if odd[e] else 0)
+        if ra < rb:
+            parent[rb], parity[rb] = ra, w
+        else:
+            parent[ra], parity[ra] = rb, w
+    for f in range(m):
+        r, p = _find(parent, parity, f)
+        root[f] = r
+        flips[f] = p == 1
+
+
+def _component_volumes(V, F, label, flips, ncomp, volume, scale):
+    """Signed volume (x 6) of each component's faces seen from its centroid, and the sum of |tetrahedra|.
+
+    V : (n, 3); F : (m, 3); label : (m,) component of each face; flips : (m,) bool, a flipped face
+    counts with the opposite sign. The centroid is the mean of the component's face centroids.
+    volume, scale : (ncomp,) outputs.
+    """
+    ref = np.zeros((ncomp, 3))
+    size = np.zeros(ncomp)
+    for f in range(F.shape[0]):
+        c = label[f]
+        size[c] += 1.0
+        for k in range(3):
+            ref[c, k] += (V[F[f, 0], k] + V[F[f, 1], k] + V[F[f, 2], k]) / 3.0
+    for c in range(ncomp):
+        for k in range(3):
+            ref[c, k] /= size[c]
+        volume[c] = 0.0
+        scale[c] = 0.0
+    for f in range(F.shape[0]):
+        c = label[f]
+        a, b, d = F[f, 0], F[f, 1], F[f, 2]
+        q0x, q0y, q0z = V[a, 0] - ref[c, 0], V[a, 1] - ref[c, 1], V[a, 2] - ref[c, 2]
+        q1x, q1y, q1z = V[b, 0] - ref[c, 0], V[b, 1] - ref[c, 1], V[b, 2] - ref[c, 2]
+        q2x, q2y, q2z = V[d, 0] - ref[c, 0], V[d, 1] - ref[c, 1], V[d, 2] - ref[c, 2]
+        v6 = q0x * (q1y * q2z - q1z * q2y) + q0y * (q1z * q2x - q1x * q2z) + q0z * (q1x * q2y - q1y * q2x)
+        if flips[f]:
+            v6 = -v6
+        volume[c] += v6
+        scale[c] += abs(v6)
+
+
+def _dihedral(face_normals, face_areas, edge_faces, consistent, min_area, out):
+    """out[e] = arccos(n1 . n2) across two-face edge e (n2 negated where the two faces wind the same
+    way along it, ``consistent`` False); 0 for other edges and where either face's area is at most
+    ``min_area`` (a sliver's normal is noise)."""
+    for e in range(edge_faces.shape[0]):
+        f1, f2 = edge_faces[e, 0], edge_faces[e, 1]
+        out[e] = 0.0
+        if f2 < 0 or face_areas[f1] <= min_area or face_areas[f2] <= min_area:
+            continue
+        d = (face_normals[f1, 0] * face_normals[f2, 0] + face_normals[f1, 1] * face_normals[f2, 1]
+             + face_normals[f1, 2] * face_normals[f2, 2])
+        if not consistent[e]:
+            d = -d
+        out[e] = np.arccos(min(1.0, max(-1.0, d)))
+
+
+def _corner_sums(corner_id, face_values, out):
+    """out[corner_id[3 f + k]] += face_values[f] for every corner: per-vertex sums of (m, c) face values."""
+    out[:] = 0.0
+    for h in range(corner_id.shape[0]):
+        f = h // 3
+        v = corner_id[h]
+        for c in range(face_values.shape[1]):
+            out[v, c] += face_values[f, c]
+
+
+def _edge_lengths(V, edges):
+    """Sum of |V[a] - V[b]| over the edges (a, b)."""
+    total = 0.0
+    for e in range(edges.shape[0]):
+        a, b = edges[e, 0], edges[e, 1]
+        dx, dy, dz = V[a, 0] - V[b, 0], V[a, 1] - V[b, 1], V[a, 2] - V[b, 2]
+        total += np.sqrt(dx * dx + dy * dy + dz * dz)
+    return total
