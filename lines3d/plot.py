@@ -687,12 +687,27 @@ def simplify(S: Strokes, tolerance=0.1, keep=None) -> Strokes:
 
 def _polyline_distance(points, poly):
     """(n,) distance of each point (n, 2) to the polyline ``poly`` (k, 2)."""
-    if len(poly) == 1:
-        return np.linalg.norm(points - poly[0], axis=1)
-    a, b = poly[:-1], poly[1:]
-    n, m = len(points), len(a)
-    d = _segment_distance(np.repeat(points, m, 0), np.tile(a, (n, 1)), np.tile(b, (n, 1)))
-    return d.reshape(n, m).min(1)
+    out = np.empty(len(points))
+    _compiled()["_point_polyline_distance"](np.ascontiguousarray(points, dtype=np.float64),
+                                            np.ascontiguousarray(poly, dtype=np.float64), out)
+    return out
+
+
+def _point_polyline_distance(P, Q, out):
+    """out[i] = distance of point P[i] (n, 2) to the polyline Q (k, 2); compiled."""
+    for i in range(P.shape[0]):
+        px, py = P[i, 0], P[i, 1]
+        best = math.sqrt((px - Q[0, 0]) ** 2 + (py - Q[0, 1]) ** 2)
+        for j in range(Q.shape[0] - 1):
+            ax, ay = Q[j, 0], Q[j, 1]
+            bx, by = Q[j + 1, 0] - ax, Q[j + 1, 1] - ay
+            L2 = bx * bx + by * by
+            t = ((px - ax) * bx + (py - ay) * by) / L2 if L2 > 0 else 0.0
+            t = min(1.0, max(0.0, t))
+            d = math.sqrt((px - ax - t * bx) ** 2 + (py - ay - t * by) ** 2)
+            if d < best:
+                best = d
+        out[i] = best
 
 
 def trim_reversals(S: Strokes, tolerance=1.0, max_turn=155.0, simplify_tolerance=None) -> Strokes:
@@ -803,8 +818,9 @@ def order(S: Strokes, origin=(0.0, 0.0), improve=True, kicks=None, neighbours=16
     reversing it) and each loop at its vertex nearest the pen (a KD-tree of the entry points). Then,
     with ``improve``, a compiled local search: 2-opt (reverse a run of strokes) and or-opt (move a run
     of 1-3 strokes, either way round) over each stroke's ``neighbours`` nearest strokes, iterated
-    ``kicks`` times from random segment swaps (default: 5e4 / strokes, within 50..500; fixed seed, so
-    the result is deterministic), and a last choice of each loop's start between its neighbours. A
+    ``kicks`` times from random segment swaps (default: 2.5e4 / strokes, within 25..100: on the 1M-face
+    igea drawing, 1,302 strokes, 0.34 s and 0.5% more travel than 5e4 / strokes within 50..500, which took
+    0.65 s; fixed seed, so the result is deterministic), and a last choice of each loop's start between its neighbours. A
     layer whose result travels further than its input order keeps the (improved) input order, so
     ordering never increases the travel.
     """
@@ -874,7 +890,7 @@ def _order_layer(S, sel, pen, improve, kicks, neighbours):
     A, B = X[a_idx].copy(), X[b_idx - 1].copy()
     A[loop] = B[loop] = X[entry[loop]]
     if improve and n > 1:
-        kicks = int(np.clip(50_000 // n, 50, 500)) if kicks is None else int(kicks)
+        kicks = int(np.clip(25_000 // n, 25, 100)) if kicks is None else int(kicks)
         for rnd in range(3):  # loops may start elsewhere once their neighbours are known: search again
             perm, flip = _improve(A, B, perm, flip, pen, _neighbours(A, B, neighbours), kicks >> rnd, seed=rnd)
             if not _rotate_loops(X, A, B, perm, flip, loop, entry, a_idx, b_idx, pen):
@@ -959,7 +975,8 @@ def _improve(A, B, perm, flip, pen, nbr, kicks, seed=0):
 
 # The ordering kernels: plain Python until _compiled() replaces each by its numba compilation
 # (cached on disk), so importing this module does not import numba.
-_KERNELS = ("_sxy", "_exy", "_d", "_cost", "_reverse", "_relocate", "_touch", "_try_item", "_local_search")
+_KERNELS = ("_sxy", "_exy", "_d", "_cost", "_reverse", "_relocate", "_touch", "_try_item", "_local_search", "_next",
+            "_kicks", "_point_polyline_distance")
 
 
 def _compiled():
@@ -1176,43 +1193,68 @@ def _local_search(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touch
 
 
 def _ils(A, B, perm, flip, pen, has_pen, nbr, kicks, seed):
-    """Local search, then ``kicks`` segment swaps each followed by local search, keeping improvements.
-
-    The driver is Python (a kick costs O(n) numpy); the local search is compiled.
-    """
+    """Local search, then ``kicks`` segment swaps each followed by local search, keeping improvements."""
     k = _compiled()
     n = len(perm)
     pos = np.empty(n, np.int64)
     pos[perm] = np.arange(n)
-    active = np.ones(n, np.bool_)
     work = (np.empty(n, np.int64), np.empty(8, np.int64), np.empty(n, np.int64), np.empty(n, np.bool_))
-    search = k["_local_search"]
-    search(A, B, perm, flip, pos, pen, has_pen, nbr, active, *work)
+    k["_kicks"](A, B, perm, flip, pos, pen, has_pen, nbr, np.ones(n, np.bool_), *work, int(kicks),
+                np.uint64((seed * 0x9E3779B97F4A7C15 + 0x2545F4914F6CDD1D) % 2 ** 64), perm.copy(), flip.copy())
+
+
+def _next(state):
+    """xorshift64* step: (new state, a 64-bit output); state is a (1,) uint64 array."""
+    x = state[0]
+    x ^= x >> np.uint64(12)
+    x ^= x << np.uint64(25)
+    x ^= x >> np.uint64(27)
+    state[0] = x
+    return x * np.uint64(0x2545F4914F6CDD1D)
+
+
+def _kicks(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touched, tmp_p, tmp_f, kicks, seed,
+           bperm, bflip):
+    """The compiled iterated local search: a local search, then ``kicks`` rounds of a random swap of
+    two adjacent runs (each at most 50 strokes) followed by a local search, keeping a round only if
+    it shortens the travel. ``bperm``, ``bflip``: copies of ``perm``, ``flip`` (the best so far)."""
+    _local_search(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touched, tmp_p, tmp_f)
+    n = len(perm)
     if n < 8 or kicks <= 0:
         return
-    cost = k["_cost"]
-    best = cost(A, B, perm, flip, pen, has_pen)
-    bperm, bflip = perm.copy(), flip.copy()
-    rng = np.random.default_rng(seed)
+    best = _cost(A, B, perm, flip, pen, has_pen)
+    bperm[:] = perm
+    bflip[:] = flip
+    state = np.empty(1, np.uint64)
+    state[0] = seed if seed != 0 else np.uint64(1)
     span = min(50, n // 3)
     for _ in range(kicks):
-        p1 = 1 + int(rng.integers(n - 3))
-        p2 = min(p1 + 1 + int(rng.integers(span)), n - 1)
-        p3 = min(p2 + 1 + int(rng.integers(span)), n)
-        perm[p1:p3] = np.concatenate([bperm[p2:p3], bperm[p1:p2]])
-        flip[p1:p3] = np.concatenate([bflip[p2:p3], bflip[p1:p2]])
-        pos[perm[p1:p3]] = np.arange(p1, p3)
+        p1 = 1 + np.int64(_next(state) % np.uint64(n - 3))
+        p2 = min(p1 + 1 + np.int64(_next(state) % np.uint64(span)), n - 1)
+        p3 = min(p2 + 1 + np.int64(_next(state) % np.uint64(span)), n)
+        w = p1
+        for src in range(p2, p3):
+            perm[w], flip[w] = bperm[src], bflip[src]
+            w += 1
+        for src in range(p1, p2):
+            perm[w], flip[w] = bperm[src], bflip[src]
+            w += 1
+        for t in range(p1, p3):
+            pos[perm[t]] = t
         for t in (p1 - 1, p1, p1 + p3 - p2 - 1, p1 + p3 - p2, p3 - 1, p3):
             if 0 <= t < n:
                 active[perm[t]] = True
-        search(A, B, perm, flip, pos, pen, has_pen, nbr, active, *work)
-        c = cost(A, B, perm, flip, pen, has_pen)
+        _local_search(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touched, tmp_p, tmp_f)
+        c = _cost(A, B, perm, flip, pen, has_pen)
         if c < best - 1e-9:
             best = c
-            bperm[:], bflip[:] = perm, flip
+            bperm[:] = perm
+            bflip[:] = flip
         else:
-            perm[:], flip[:] = bperm, bflip
-            pos[perm] = np.arange(n)
+            perm[:] = bperm
+            flip[:] = bflip
+            for t in range(n):
+                pos[perm[t]] = t
 
 
 # --- the pipeline -------------------------------------------------------------------------------------
