@@ -1,0 +1,45 @@
+"""The linear-time edge grouping (meshkernels._edge_sort) against a plain argsort of the edge keys."""
+import numpy as np
+import pytest
+
+import meshes
+from lines3d.mesh import _edge_topology
+
+
+def reference(faces):
+    """Unique edges, face_edges, counts and the stably sorted half-edges, by sorting lo * n + hi."""
+    a = faces.reshape(-1)
+    b = np.roll(faces, -1, axis=1).reshape(-1)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    n = int(faces.max()) + 1
+    key = lo * n + hi
+    order = np.argsort(key, kind="stable")
+    sk = key[order]
+    new = np.r_[True, sk[1:] != sk[:-1]]
+    inverse = np.empty(len(key), np.int64)
+    inverse[order] = np.cumsum(new) - 1
+    u = sk[new]
+    return np.stack([u // n, u % n], 1), inverse.reshape(-1, 3), np.bincount(inverse), order
+
+
+def hub(n_faces, seed):
+    """Faces around vertex 0 (a degree far above the insertion-sort limit), with repeats and folds."""
+    rng = np.random.default_rng(seed)
+    return np.stack([np.zeros(n_faces, np.int64), rng.integers(1, 60, n_faces), rng.integers(1, 60, n_faces)], 1)
+
+
+CASES = {
+    "torus": meshes.torus(nu=40, nv=16)[1],
+    "hub": hub(400, 0),
+    "hub, shuffled corners": np.random.default_rng(1).permuted(hub(300, 2), axis=1),
+    "random soup": np.random.default_rng(3).integers(0, 50, (500, 3)),
+    "one face": np.array([[2, 0, 1]]),
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_edge_topology_equals_sorting_the_keys(name):
+    faces = CASES[name]
+    got, want = _edge_topology(faces, with_order=True), reference(faces)
+    for label, g, w in zip(("edges", "face_edges", "count", "order"), got, want):
+        assert g.dtype == np.int64 and np.array_equal(g, w), f"{name}: {label} differs"
