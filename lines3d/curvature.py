@@ -540,6 +540,7 @@ def _fill_from_neighbours(F, T, valid):
     """
     T = np.where(valid[:, None], T, 0.0)
     valid = valid.copy()
+    F = F[~valid[F].all(axis=1)]  # only faces with a vertex to fill have edges into one
     ij = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
     ij = np.concatenate([ij, ij[:, ::-1]])
     ij = ij[~valid[ij[:, 0]]]  # edges into a vertex to fill
