@@ -95,8 +95,11 @@ def build_parser():
     d.add_argument("--size", type=_size, default=(800, 600), help="image size WxH in pixels")
     for name, (default, text) in OPTIONS.items():
         d.add_argument("--" + name.replace("_", "-"), type=float, default=default, help=text)
-    d.add_argument("--hidden", action="store_true", default=None,
-                   help="also draw hidden lines, dashed and light, in their own layers; unset: as the style says")
+    hidden = d.add_mutually_exclusive_group()
+    hidden.add_argument("--hidden", action="store_true", default=None,
+                        help="also draw hidden lines, dashed and light, in their own layers; unset: as the style says")
+    hidden.add_argument("--no-hidden", dest="hidden", action="store_false", default=argparse.SUPPRESS,
+                        help="draw no hidden lines, even if the style shows them (default: as the style says)")
     d.add_argument("--no-visibility", action="store_true", help="draw every line as visible")
     g = d.add_argument_group("style and page")
     g.add_argument("--style", default="default",
@@ -231,6 +234,8 @@ def _command(args, label, path) -> list:
             continue
         flag = max(action.option_strings, key=len)
         if action.nargs == 0:
+            if getattr(action, "const", None) is not None and action.const != value:
+                continue  # the other flag of a pair (--hidden / --no-hidden) set this value
             cmd.append(flag)
         elif isinstance(value, tuple):
             cmd += [flag, ("x" if dest == "size" else ",").join(f"{v:g}" for v in value)]

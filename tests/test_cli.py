@@ -61,6 +61,7 @@ def files(tmp_path_factory):
     (d / "folder.obj").mkdir()
     (d / "mesh.abc").write_text("v 0 0 0\n")
     (d / "red.toml").write_text('preset = "plotter"\n[kinds.contours]\ncolor = "#ff0000"\nwidth = "0.5mm"\n')
+    (d / "hidden.toml").write_text('[hidden]\nshow = true\n')
     return d
 
 
@@ -100,6 +101,10 @@ SUCCESS = {
             "out.svg"),
     "style-file": (lambda out, files: ["draw", "--example", "vase", "-o", out, "--style", files / "red.toml"],
                    "out.svg"),
+    "style-hidden": (lambda out, files: ["draw", "--example", "vase", "-o", out, "--style", files / "hidden.toml",
+                                         "--lines", "contours"], "out.svg"),
+    "style-hidden-off": (lambda out, files: ["draw", "--example", "vase", "-o", out, "--style",
+                                             files / "hidden.toml", "--lines", "contours", "--no-hidden"], "out.svg"),
     "dir-json": (lambda out, files: ["draw", files / "good.off", files / "good.obj", "-o", f"{out.parent}/",
                                      "--format", "json"], "good.off.json"),
 }
@@ -320,20 +325,35 @@ def test_style_file_colours_a_kind(batch):
     assert by["creases"].get("stroke") == "#000000" and by["creases"].get("stroke-width") == "1.13"
 
 
+def test_no_hidden_overrides_a_style_that_shows_hidden_lines(batch):
+    shown, (r1,) = batch["ok:style-hidden"]
+    off, (r2,) = batch["ok:style-hidden-off"]
+    assert r1.returncode == 0 and r2.returncode == 0, r1.stderr + r2.stderr
+    assert layer_labels(shown) == ["contours (hidden)", "contours"]
+    assert layer_labels(off) == ["contours"]
+
+
 def test_help_lists_every_option_with_its_default(tmp_path):
+    import re
+
     from lines3d.cli import build_parser
 
     r = run("draw", "--help", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     text = " ".join(r.stdout.split())
+    # the option list: one entry per line that starts with "  -", continued by the indented lines below
+    entries = {}
+    for block in re.split(r"\n(?=  -)", r.stdout.split("\noptions:", 1)[1]):
+        flags = re.findall(r"(--?[\w-]+)", block.split("  ", 2)[1] if block.startswith("  ") else block)
+        for f in flags:
+            entries.setdefault(f, " ".join(block.split()))
     draw = build_parser()._subparsers._group_actions[0].choices["draw"]
     for action in draw._actions:
         if not action.option_strings or action.dest in ("help", "output"):
             continue
         flag = max(action.option_strings, key=len)
-        assert flag in text, flag
-        after = text[text.index(flag + " ") if flag + " " in text else text.index(flag):]
-        assert "(default: " in after.split(" --")[0] + " --", f"{flag} shows no default"
+        assert flag in entries, flag
+        assert "(default: " in entries[flag], f"{flag} shows no default: {entries[flag]!r}"
     for kind in ("contours", "suggestive_contours", "apparent_ridges", "ridges", "valleys", "creases", "boundaries"):
         assert kind in text
 
