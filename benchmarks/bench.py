@@ -123,6 +123,8 @@ def child_env(args, numba_cache_dir=None):
         env["OMP_NUM_THREADS"] = str(args.threads)
     if numba_cache_dir:
         env["NUMBA_CACHE_DIR"] = str(numba_cache_dir)
+    if getattr(args, "keep_freed_memory", False):
+        env["LINES3D_BENCH_KEEP_FREED_MEMORY"] = "1"
     return env
 
 
@@ -379,6 +381,10 @@ def child_make_4m(spec):
 
 
 def child_main(spec):
+    if os.environ.get("LINES3D_BENCH_KEEP_FREED_MEMORY"):
+        import lines3d
+
+        lines3d.keep_freed_memory()  # as the lines3d command does
     task = spec["task"]
     fn = {"perview": child_perview, "precompute": child_precompute, "make4m": child_make_4m}[task]
     res = fn(spec)
@@ -695,6 +701,15 @@ class Bench:
             np.sort(a)
             ts.append(time.perf_counter() - t)
         self.results["calibration_sort4M_s"] = median(ts)
+        # first touch of fresh memory, in a new process: on the benchmark VMs (Firecracker guests) it
+        # ranged from 0.3 to 15 ms per MB between runs, and a 1M-face run touches about 1 GB
+        code = ("import numpy as np, time; t = time.perf_counter(); a = np.ones(32 * 1024 * 1024); "
+                "print(time.perf_counter() - t)")
+        try:
+            out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+            self.results["calibration_touch256MB_s"] = float(out.stdout.strip())
+        except (ValueError, subprocess.SubprocessError):
+            pass
         return median(ts)
 
     # --------------------------------------------------------------------------------------- summary
@@ -748,7 +763,9 @@ class Bench:
         table("Summary against the targets", ["figure", "reference", "target", "ours (today)", "ours / target",
                                                "target met?"], rows,
               f"Machine calibration (same run): np.sort of 4M float64 = {R.get('calibration_sort4M_s', 0) * 1e3:.0f} "
-              f"ms (median of 5). numba threads: {self.args.threads or 'default'}; "
+              f"ms (median of 5); first touch of 256 MB of fresh memory in a new process = "
+              f"{R.get('calibration_touch256MB_s', float('nan')):.2f} s (0.07 s on a machine whose memory is "
+              f"already backed). numba threads: {self.args.threads or 'default'}; "
               f"{'QUICK (smoke) run: smaller meshes, not the targets' if self.q else 'full run'}.")
 
 
@@ -777,6 +794,7 @@ def machine_info(args):
     except OSError:
         pass
     info["numba_threads"] = args.threads or os.environ.get("NUMBA_NUM_THREADS", "default (= nproc)")
+    info["malloc"] = "lines3d.keep_freed_memory() in the API children" if args.keep_freed_memory else "glibc default in the API children (the CLI always keeps freed memory)"
     return info
 
 
@@ -795,6 +813,9 @@ def main(argv=None):
     p.add_argument("--repeats", type=int, help="repeats of precompute pairs and CLI runs (default 3, quick 2)")
     p.add_argument("--threads", type=int, help="NUMBA_NUM_THREADS for the children (default: numba's, = nproc)")
     p.add_argument("--timeout", type=float, default=3600, help="seconds per child process")
+    p.add_argument("--keep-freed-memory", action="store_true",
+                   help="the API children call lines3d.keep_freed_memory() first, as the lines3d command does "
+                        "(default: glibc's own malloc settings)")
     p.add_argument("--json", help="also write the raw results to this file")
     args = p.parse_args(argv)
 

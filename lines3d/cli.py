@@ -405,33 +405,6 @@ def _verbose():
     log.setLevel(logging.INFO)
 
 
-#: glibc mallopt parameters: M_TRIM_THRESHOLD, M_TOP_PAD, M_MMAP_THRESHOLD.
-_M_TRIM_THRESHOLD, _M_TOP_PAD, _M_MMAP_THRESHOLD = -1, -2, -3
-
-
-def _keep_freed_memory():
-    """Keep freed memory in the process (glibc only; a no-op elsewhere).
-
-    A drawing allocates and frees hundreds of MB of temporary arrays. By default glibc hands
-    every block over 128 kB straight back to the kernel, so each new array faults in fresh
-    pages. Blocks up to 32 MB (glibc's limit) now come from the heap, which is never trimmed:
-    a 1M-face run spent 1.6-1.8 s in the kernel instead of 2.2-6.9 s on the benchmark VMs,
-    whose first touch of a page is slow. Peak RSS grows by about 3%.
-    """
-    if not sys.platform.startswith("linux"):
-        return
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None)
-        mallopt = libc.mallopt
-    except (OSError, AttributeError):  # not glibc (musl has no mallopt)
-        return
-    mallopt(_M_MMAP_THRESHOLD, 32 * 1024 * 1024)
-    mallopt(_M_TRIM_THRESHOLD, 2 ** 31 - 1)
-    mallopt(_M_TOP_PAD, 64 * 1024 * 1024)
-
-
 def main(argv=None):
     import numpy as np
 
@@ -448,7 +421,9 @@ def main(argv=None):
             return 0
         if args.verbose:
             _verbose()
-        _keep_freed_memory()
+        from .memory import keep_freed_memory
+
+        keep_freed_memory()
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             if not os.environ.get("LINES3D_DEBUG"):
                 warnings.simplefilter("ignore")  # numerical warnings are not the user's business

@@ -299,3 +299,14 @@ def test_camera_fit_validates():
         lines3d.Camera.fit(mesh, fov=0)
     with pytest.raises(lines3d.CameraError):
         lines3d.Camera.fit(mesh, width=0)
+
+
+def test_keep_freed_memory_applies_on_glibc():
+    import platform
+    import sys
+
+    applied = lines3d.keep_freed_memory()
+    if sys.platform.startswith("linux") and platform.libc_ver()[0] == "glibc":
+        assert applied is True
+    else:
+        assert applied is False
