@@ -34,7 +34,9 @@ def pytest_sessionfinish(session, exitstatus):
     for label, m in sorted(metrics.RECORDED, key=lambda r: r[0]):
         rows.append(f"| {label} | {m['mean']:.3f} | {m['p95']:.3f} | {m['precision']:.3f} | {m['coverage']:.3f} |")
     head = ("# Accuracy of the curvature line classes\n\nMade by `LINES3D_ACCURACY=docs/accuracy.md pytest "
-            "tests/test_curvature_lines.py` with the library's default options. Distances are in mean edge lengths h "
+            "tests/test_curvature_lines.py` with the library's default options (the three gentle-ridge rows name "
+            "the lower ridge_threshold they use: the default leaves those ridges out by design). Distances are in "
+            "mean edge lengths h "
             "of jittered (0.02 h) and rotated meshes; the gates are mean <= 0.5 h, p95 <= 1.5 h, precision and "
             "coverage >= 0.9 (apparent ridges: mean <= 0.75 h, precision >= 0.85).\n\n")
     with open(path, "w") as fh:

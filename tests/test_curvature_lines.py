@@ -225,9 +225,9 @@ def test_curvature_is_cached_per_mesh(torus):
 
 # --- ellipsoid: ridges on z = 0; no valleys, no suggestive contours --------------------------------
 ELLIPSOIDS = [(1.0, 0.7, 0.45), (1.0, 0.7, 0.3)]
-# Known limitation (closing note of the curvature issue): the default ridge threshold 0.1/fs, with
-# rtsc's fs = 0.01/P10, is k1 > 10 P10. On the 1 x 0.7 x 0.45 ellipsoid that is 5.7, above the whole
-# ridge (k1 3.46..4.94), so nothing is drawn there; the ridge position is gated on the flatter one.
+# The default ridge threshold 0.1/fs, with rtsc's fs = 0.01/P10, is k1 > 10 P10. On the 1 x 0.7 x 0.45
+# ellipsoid that is 5.7, above the whole ridge (k1 3.46..4.94), so nothing is drawn there by default; the
+# ridge position is gated on the flatter one here, and on this one below the default threshold (GENTLE).
 RIDGE_ELLIPSOIDS = [(1.0, 0.7, 0.3)]
 _ellipsoids = {}
 
@@ -347,8 +347,9 @@ def test_bolt_shaft_has_no_ridges():
 # (a, b): GEOMETRY.md's example, and a sharper, deeper wave (crest |k| 10.8 against 3.2) whose ridges
 # clear the default threshold with margin even after smoothing has lowered the peaks
 WAVES = [(0.2, 4.0), (0.3, 6.0)]
-# Known limitation: on GEOMETRY.md's a = 0.2, b = 4 wave the default threshold (5.5) exceeds the crest
-# curvature (3.2), so its ridge and valley circles are not drawn; positions are gated on a = 0.3, b = 6.
+# On GEOMETRY.md's a = 0.2, b = 4 wave the default threshold (5.5) exceeds the crest curvature (3.2), so its
+# ridge and valley circles are not drawn by default; positions are gated on a = 0.3, b = 6 here, and on
+# this one below the default threshold (GENTLE).
 RIDGE_WAVES = [(0.3, 6.0)]
 WAVE_Z = (0.0, np.pi)  # b z in [0, 4 pi] (b = 4) or [0, 6 pi] (b = 6)
 _waves = {}
@@ -416,6 +417,38 @@ def test_wave_circumferential_band_has_no_ridges(ab):
         return (np.abs(km) < kc) & (z > WAVE_Z[0] + BAND * h) & (z < WAVE_Z[1] - BAND * h)
 
     assert_clean(negative(f"wave {wave_id(ab)} circumferential band", drawing, ["ridges", "valleys"], h, band))
+
+
+# --- gentle ridges: left out by the default threshold, found below it ---------------------------------
+# The default threshold 0.1/fs (fs = 0.01/P10) is a saliency test: a ridge must curve 10x more than the
+# flattest tenth of the surface. The 1 x 0.7 x 0.45 ellipsoid (ridge k1 3.5-4.9, threshold 5.7) and the
+# a = 0.2, b = 4 wave (crest |k| 3.2, threshold 5.5) fall below it, and draw nothing there (the negative
+# tests above). These tests show that it is the threshold alone: below it, each class meets the gates.
+GENTLE = [("ellipsoid 1x0.7x0.45 ridges", 0.05), ("wave a0.2-b4 ridges", 0.03), ("wave a0.2-b4 valleys", 0.03)]
+
+
+@pytest.mark.parametrize("case,threshold", GENTLE, ids=[c for c, _ in GENTLE])
+def test_gentle_ridges_meet_the_gates_below_the_default_threshold(case, threshold):
+    assert threshold < RV_T
+    if case.startswith("ellipsoid"):
+        abc = (1.0, 0.7, 0.45)
+        mesh, h, R, _ = ellipsoid_case(abc)
+        drawing = lines3d.extract(mesh, persp_camera(R @ np.array([1.5, 2.0, 3.0]), fov=40), lines=["ridges"],
+                                  visibility=False, ridge_threshold=threshold)
+        t = np.linspace(0, 2 * np.pi, 20001)
+        t[-1] = 0.0
+        m = metrics.locus_metrics(drawing.polylines("ridges"),
+                                  [np.stack([abc[0] * np.cos(t), abc[1] * np.sin(t), 0 * t], 1) @ R.T], h)
+    else:
+        ab, kind = (0.2, 4.0), case.split()[-1]
+        mesh, h, R, _, _ = wave_case(ab)
+        drawing = lines3d.extract(mesh, persp_camera(R @ np.array([3.0, 1.0, 4.0])), lines=[kind], visibility=False,
+                                  ridge_threshold=threshold)
+        circles = wave_circles(ab, np.pi / 2 if kind == "ridges" else 3 * np.pi / 2)
+        locus = [metrics.circle_points(R @ [0, 0, z], R @ [0, 0, 1], radius, 8192) for z, radius in circles]
+        rims = lambda p: ((p @ R)[:, 2] < WAVE_Z[0] + BAND * h) | ((p @ R)[:, 2] > WAVE_Z[1] - BAND * h)  # noqa: E731
+        m = metrics.locus_metrics(drawing.polylines(kind), locus, h, exclude=rims)
+    gate(f"{case}, ridge_threshold {threshold:g} (default {RV_T:g})", m)
 
 
 # --- corrugated height field under a tilted orthographic view --------------------------------------
