@@ -161,7 +161,9 @@ class ViewFields:
             from .kernels import compiled
 
             s = self.surface
-            offsets, faces = np.empty(len(s.vertices) + 1, np.int64), np.empty(3 * len(s.faces), np.int64)
+            # face ids as int32 when they fit: half the memory of the largest per-mesh array of a view
+            index = np.int32 if len(s.faces) < 2 ** 31 else np.int64
+            offsets, faces = np.empty(len(s.vertices) + 1, np.int64), np.empty(3 * len(s.faces), index)
             compiled()["_vertex_faces"](s.faces, len(s.vertices), offsets, faces)
             cache[key] = (offsets, faces)
         return cache[key]

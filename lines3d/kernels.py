@@ -75,7 +75,7 @@ def _walk(partner, s):
 def _vertex_faces(F, n, offsets, faces):
     """Counting sort of corners by vertex: faces[offsets[v]:offsets[v + 1]] are the faces of vertex v.
 
-    F : (m, 3) int; n : vertex count; offsets : (n + 1,) int out; faces : (3 m,) int out.
+    F : (m, 3) int; n : vertex count; offsets : (n + 1,) int out; faces : (3 m,) int (int32 or int64) out.
     """
     for v in range(n + 1):
         offsets[v] = 0

@@ -33,8 +33,17 @@ def _frozen(a):
 
 
 def _unit(x):
-    n = np.linalg.norm(x, axis=-1, keepdims=True)
-    return np.divide(x, n, out=np.zeros_like(x), where=n > 0)
+    """(n, 3) rows of x scaled to unit length (0 where a row is 0), in one pass without temporaries."""
+    return _unit_and_norm(x)[0]
+
+
+def _unit_and_norm(x):
+    from .meshkernels import compiled
+
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    unit, norm = np.empty_like(x), np.empty(len(x))
+    compiled()["_unit_rows"](x, unit, norm)
+    return unit, norm
 
 
 class SmoothSurface:
@@ -275,14 +284,20 @@ class Mesh:
         return face_cross(self.vertices, self.faces)
 
     @cached_property
+    def _face_unit_and_area(self):
+        unit, norm = _unit_and_norm(self._face_cross)
+        norm *= 0.5
+        return _frozen(unit), _frozen(norm)
+
+    @cached_property
     def face_normals(self):
         """(m, 3) unit normals; zero for degenerate faces."""
-        return _frozen(_unit(self._face_cross))
+        return self._face_unit_and_area[0]
 
     @cached_property
     def face_areas(self):
         """(m,) triangle areas."""
-        return _frozen(0.5 * np.linalg.norm(self._face_cross, axis=1))
+        return self._face_unit_and_area[1]
 
     @cached_property
     def vertex_normals(self):

@@ -8,7 +8,8 @@ import numpy as np
 
 from ._jit import compile_kernels
 
-_NAMES = ("_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths")
+_NAMES = ("_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths",
+          "_unit_rows")
 #: Buckets (half-edges leaving one vertex) longer than this are sorted with a merge sort, not by insertion.
 _INSERTION_MAX = 32
 
@@ -185,3 +186,12 @@ def _edge_lengths(V, edges):
         dx, dy, dz = V[a, 0] - V[b, 0], V[a, 1] - V[b, 1], V[a, 2] - V[b, 2]
         total += np.sqrt(dx * dx + dy * dy + dz * dz)
     return total
+
+
+def _unit_rows(X, unit, norm):
+    """unit[i] = X[i] / |X[i]| (0 where |X[i]| = 0) and norm[i] = |X[i]| for the rows of X (n, 3)."""
+    for i in range(X.shape[0]):
+        r = np.sqrt(X[i, 0] * X[i, 0] + X[i, 1] * X[i, 1] + X[i, 2] * X[i, 2])
+        norm[i] = r
+        for c in range(3):
+            unit[i, c] = X[i, c] / r if r > 0 else 0.0
