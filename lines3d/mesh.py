@@ -37,6 +37,13 @@ def _unit(x):
     return _unit_and_norm(x)[0]
 
 
+def _mean_edge_length(V, edges):
+    """Mean length of the edges (e, 2) of V (n, 3); 0 without edges."""
+    from .meshkernels import compiled
+
+    return compiled()["_edge_lengths"](V, edges) / max(len(edges), 1)
+
+
 def _unit_and_norm(x):
     from .meshkernels import compiled
 
@@ -106,12 +113,11 @@ class SmoothSurface:
         self.vertices = _frozen(mesh.vertices[parent])
         from .meshkernels import compiled
 
-        k = compiled()
         acc = np.empty((ns, 3))
-        k["_corner_sums"](sid, mesh._face_cross, acc)  # face normal * 2 area, summed per smooth vertex
+        compiled()["_corner_sums"](sid, mesh._face_cross, acc)  # face normal * 2 area, summed per smooth vertex
         self.normals = _frozen(_unit(acc))
         self.edges, self.face_edges, self.edge_face_count = (_frozen(x) for x in _edge_topology(self.faces))
-        self.mean_edge_length = k["_edge_lengths"](self.vertices, self.edges) / max(len(self.edges), 1)
+        self.mean_edge_length = _mean_edge_length(self.vertices, self.edges)
 
     def arrays(self):
         """The arrays that define this surface (for the disk cache; ``vertices`` follow from ``parent``)."""
@@ -381,9 +387,7 @@ class Mesh:
     @cached_property
     def mean_edge_length(self):
         """Mean length of the unique edges."""
-        from .meshkernels import compiled
-
-        return compiled()["_edge_lengths"](self.vertices, self.edges) / max(len(self.edges), 1)
+        return _mean_edge_length(self.vertices, self.edges)
 
     @cached_property
     def dihedral_angles(self):

@@ -1204,7 +1204,7 @@ def _ils(A, B, perm, flip, pen, has_pen, nbr, kicks, seed):
 
 
 def _next(state):
-    """xorshift64* step: (new state, a 64-bit output); state is a (1,) uint64 array."""
+    """xorshift64* step: advances ``state`` (a (1,) uint64 array) in place and returns a 64-bit output."""
     x = state[0]
     x ^= x >> np.uint64(12)
     x ^= x << np.uint64(25)

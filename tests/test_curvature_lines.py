@@ -340,7 +340,7 @@ def test_bolt_shaft_has_no_ridges():
     shaft = lambda p: (p[:, 1] > -2.2 + BAND * h) & (p[:, 1] < -BAND * h) & (np.hypot(p[:, 0], p[:, 2]) > 0.45)  # noqa: E731
     assert_clean(negative("bolt shaft", drawing, ["ridges"], h, shaft))
     tip = [p for p in drawing.polylines("ridges") if np.all(p[:, 1] < -2.2 + BAND * h)]
-    assert sum(np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in tip) > 2 * np.pi * 0.3
+    assert metrics.polyline_length(tip) > 2 * np.pi * 0.3
 
 
 # --- wavy surface of revolution: ridge and valley circles ----------------------------------------

@@ -225,7 +225,7 @@ def roof(ny):
 
 
 def fold_length(drawn, h):
-    return sum(np.linalg.norm(np.diff(p, axis=0), axis=1).sum() for p in drawn) / h
+    return metrics.polyline_length(drawn) / h
 
 
 def test_short_open_crease_is_dropped_as_noise_and_kept_on_request():
