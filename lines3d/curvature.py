@@ -137,9 +137,9 @@ def principal_curvature(V, F, N):
     T = np.zeros((n, 6))  # ambient tensors in the turned, unit-size frame of U
     valid = np.zeros(n, bool)
     if len(G):
-        import igl
+        from . import libigl_fit
 
-        d1, d2, pv1, pv2, bad = igl.principal_curvature(U, G, radius=2)
+        d1, d2, pv1, pv2, bad = libigl_fit.principal_curvature(U, G)
         k = len(U)
         Tk, ok = np.empty((k, 6)), np.empty(k, bool)
         _libigl_tensors(d1, d2, pv1, pv2, M, winding, degenerate, Tk, ok)

@@ -48,7 +48,7 @@ FORMAT = 1
 #: Default bound on the cache folder, in bytes.
 DEFAULT_LIMIT = 1 << 30
 
-_SOURCES = ("mesh.py", "curvature.py", "diskcache.py")  # the code behind the cached fields
+_SOURCES = ("mesh.py", "meshkernels.py", "curvature.py", "libigl_fit.py", "diskcache.py")  # the code behind the cached fields
 _code_hash = None
 
 
