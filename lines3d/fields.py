@@ -62,10 +62,12 @@ class ViewFields:
         return self._frame[1]
 
     def facing(self, faces):
-        """(k,) n_f . v at the centroids of the given faces (k,) int: positive on front faces."""
+        """(k,) (p1 - p0) x (p2 - p0) . v at the centroids of the given faces (k,) int: the sign of
+        n_f . v (positive on front faces), from those faces alone (no per-mesh normals)."""
         m = self.mesh
-        centroid = m.vertices[m.faces[faces]].mean(axis=1)
-        return np.einsum("ij,ij->i", m.face_normals[faces], self.camera.view_vectors(centroid))
+        P = m.vertices[m.faces[faces]]
+        normal = np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])
+        return np.einsum("ij,ij->i", normal, self.camera.view_vectors(P.mean(axis=1)))
 
     # --- curvature-based fields (need the mesh's cached curvature) ------------------
     @cached_property
@@ -155,15 +157,4 @@ class ViewFields:
     def vertex_faces(self):
         """(offsets (ns + 1,), faces (3 m,)): the faces of smooth vertex v are
         faces[offsets[v]:offsets[v + 1]]. View-independent, cached on the mesh."""
-        key = ("vertex_faces", float(self.options["crease_angle"]))
-        cache = self.mesh._cache
-        if key not in cache:
-            from .kernels import compiled
-
-            s = self.surface
-            # face ids as int32 when they fit: half the memory of the largest per-mesh array of a view
-            index = np.int32 if len(s.faces) < 2 ** 31 else np.int64
-            offsets, faces = np.empty(len(s.vertices) + 1, np.int64), np.empty(3 * len(s.faces), index)
-            compiled()["_vertex_faces"](s.faces, len(s.vertices), offsets, faces)
-            cache[key] = (offsets, faces)
-        return cache[key]
+        return self.mesh.smooth_vertex_faces(self.options["crease_angle"])

@@ -10,7 +10,7 @@ import numpy as np
 from ._jit import compile_kernels
 
 _NAMES = ("_lengths", "_walk", "_clip", "_zero_segments", "_extrema_edge", "_extrema_count", "_extrema", "_faces_where", "_frame_fields",
-          "_sc_fields", "_view_curvature", "_vertex_faces", "_mark_corners", "_face_gradients", "_directional_gradient",
+          "_sc_fields", "_view_curvature", "_mark_corners", "_face_gradients", "_directional_gradient",
           "_densify_count", "_densify", "_project_points")
 _PARALLEL = ("_zero_segments", "_project_points", "_extrema_count", "_extrema", "_faces_where", "_frame_fields", "_sc_fields",
              "_view_curvature", "_face_gradients", "_directional_gradient", "_densify_count", "_densify")
@@ -72,26 +72,6 @@ def _walk(partner, s):
     return order, starts[:paths + 1].copy(), closed[:paths].copy()
 
 
-def _vertex_faces(F, n, offsets, faces):
-    """Counting sort of corners by vertex: faces[offsets[v]:offsets[v + 1]] are the faces of vertex v.
-
-    F : (m, 3) int; n : vertex count; offsets : (n + 1,) int out; faces : (3 m,) int (int32 or int64) out.
-    """
-    for v in range(n + 1):
-        offsets[v] = 0
-    for t in range(F.shape[0]):
-        for k in range(3):
-            offsets[F[t, k] + 1] += 1
-    for v in range(n):
-        offsets[v + 1] += offsets[v]
-    fill = offsets[:-1].copy()
-    for t in range(F.shape[0]):
-        for k in range(3):
-            v = F[t, k]
-            faces[fill[v]] = t
-            fill[v] += 1
-
-
 def _mark_corners(F, faces, out):
     """out[v] = True for each corner v of the faces where faces (m,) is True (out comes zeroed)."""
     for t in range(F.shape[0]):
@@ -129,7 +109,7 @@ def _face_gradients(V, F, f, mark, G):
 def _directional_gradient(G, direction, vf_offsets, vf_faces, mark, out):
     """out[v] = (area-weighted mean over the faces of v of grad f) . direction[v] where mark[v], else 0.
 
-    G : (m, 4) from :func:`_face_gradients`; vf_offsets, vf_faces: from :func:`_vertex_faces`."""
+    G : (m, 4) from :func:`_face_gradients`; vf_offsets, vf_faces: from :meth:`lines3d.mesh.Mesh.smooth_vertex_faces`."""
     for v in prange(out.shape[0]):
         out[v] = 0.0
         if not mark[v]:

@@ -140,16 +140,17 @@ class SmoothSurface:
         return s
 
 
-def _fits(a, shape, bound, name):
-    """``a`` if it has ``shape`` and is integer in [0, bound) (float, finite, for bound None)."""
+def _fits(a, shape, bound, name, low=0, index=(np.int64,)):
+    """``a`` if it has ``shape`` and is integer (of a dtype in ``index``) in [low, bound) (float,
+    finite, for bound None)."""
     a = np.asarray(a)
     if a.shape != shape:
         raise ValueError(f"{name}: shape {a.shape}, expected {shape}")
     if bound is None:
         if a.dtype != np.float64 or not np.isfinite(a).all():
             raise ValueError(f"{name}: not finite float64")
-    elif a.dtype != np.int64 or (a.size and (a.min() < 0 or a.max() >= bound)):
-        raise ValueError(f"{name}: not int64 in [0, {bound})")
+    elif a.dtype not in index or (a.size and (a.min() < low or a.max() >= bound)):
+        raise ValueError(f"{name}: not {'/'.join(np.dtype(t).name for t in index)} in [{low}, {bound})")
     return a
 
 
@@ -240,10 +241,17 @@ class Mesh:
     ``dihedral_angles (e,)``.
     """
 
-    def __init__(self, vertices, faces):
-        self.vertices, self.faces = _validate(vertices, faces)
+    def __init__(self, vertices, faces, *, _copy=True):
+        self.vertices, self.faces = _validate(vertices, faces, copy=_copy)
         self._cache = {}
         self._disk_cache = None
+
+    @classmethod
+    def _of(cls, vertices, faces):
+        """A Mesh of arrays lines3d made itself and hands over (fresh, or already frozen): validated,
+        but not copied when they have the right dtypes (a copy of a 1M-face mesh is ~40 MB of
+        fresh memory). They are made read-only."""
+        return cls(vertices, faces, _copy=False)
 
     def use_cache(self, cache):
         """Keep this mesh's repair, smooth surfaces and curvature in a disk cache too, so that
@@ -277,6 +285,18 @@ class Mesh:
                 cache.misses += 1
                 cache.reject(key, exc)
         return None, (cache, key)
+
+    def _stored(self, kind, compute, checks, **options):
+        """Arrays (a dict) from the disk cache under ``kind`` and ``options`` when there, else
+        ``compute()``'s, stored. ``checks`` maps each name to the ``_fits`` arguments (shape,
+        bound[, low, index]) an entry must meet; one that does not is a miss. All read-only."""
+        got, store = self._from_disk(kind, lambda d: {k: _frozen(_fits(d[k], *c[:2], k, *c[2:]))
+                                                      for k, c in checks.items()}, **options)
+        if got is None:
+            got = {k: _frozen(v) for k, v in compute().items()}
+            if store:
+                store[0].put(store[1], got)
+        return got
 
     def __repr__(self):
         return f"Mesh({len(self.vertices)} vertices, {len(self.faces)} faces)"
@@ -342,8 +362,7 @@ class Mesh:
         m, e = len(self.faces), len(d["edges"])
         shapes = dict(edges=((e, 2), len(self.vertices)), face_edges=((m, 3), e), count=((e,), 3 * m + 1),
                       edge_faces=((e, 2), m))
-        out = [_frozen(_fits(d[k], *shapes[k], k)) for k in names[:4]]
-        out[3] = _frozen(_fits(out[3] + 1, (e, 2), m + 1, "edge_faces") - 1)  # -1 where absent
+        out = [_frozen(_fits(d[k], *shapes[k], k, low=-1 if k == "edge_faces" else 0)) for k in names[:4]]
         consistent = np.asarray(d["consistent"])
         if consistent.shape != (e,) or consistent.dtype != bool:
             raise ValueError("consistent: not (e,) bool")
@@ -490,7 +509,7 @@ class Mesh:
         report = RepairReport(*(int(x) for x in _fits(d["report"], (len(fields(RepairReport)),), 2 ** 62, "report")))
         if not len(d["faces"]):
             return self, report
-        fixed = Mesh(self.vertices, _fits(d["faces"], (len(d["faces"]), 3), len(self.vertices), "faces"))
+        fixed = Mesh._of(self.vertices, _fits(d["faces"], (len(d["faces"]), 3), len(self.vertices), "faces"))
         fixed._cache["cleaned"] = (fixed, RepairReport(components=report.components,
                                                        non_orientable_edges=report.non_orientable_edges,
                                                        unreferenced_vertices=report.unreferenced_vertices))
@@ -501,6 +520,28 @@ class Mesh:
         """The :class:`RepairReport` of :meth:`cleaned` (computes it on first use)."""
         self.cleaned()
         return self._cache["cleaned"][1]
+
+    def smooth_vertex_faces(self, crease_angle):
+        """(offsets (ns + 1,), faces (3 m,)) of :meth:`smooth_surface`: the faces of smooth vertex v
+        are faces[offsets[v]:offsets[v + 1]], in increasing order (cached; int32 face ids below
+        2^31 faces, half the memory of the largest per-mesh array of a view)."""
+        key = ("vertex_faces", float(crease_angle))
+        if key not in self._cache:
+            s = self.smooth_surface(crease_angle)
+            ns, m = len(s.vertices), len(s.faces)
+            index = np.int32 if m < 2 ** 31 else np.int64
+
+            def compute():
+                from .meshkernels import compiled
+
+                offsets, faces = np.empty(ns + 1, np.int64), np.empty(3 * m, index)
+                compiled()["_vertex_faces"](s.faces, ns, offsets, faces)
+                return {"offsets": offsets, "faces": faces}
+
+            d = self._stored("vertex_faces", compute, {"offsets": ((ns + 1,), 3 * m + 1),
+                                                       "faces": ((3 * m,), m, 0, (index,))}, crease_angle=key[1])
+            self._cache[key] = (d["offsets"], d["faces"])
+        return self._cache[key]
 
     def smooth_surface(self, crease_angle):
         """The mesh split along creases sharper than ``crease_angle`` degrees (cached)."""
@@ -748,7 +789,7 @@ def repair(mesh, *, weld=True, drop_degenerate=True, drop_duplicates=True, orien
     if keep.all() and not welded:
         work = mesh
     else:
-        work = Mesh(V, F[keep])
+        work = Mesh._of(V, F[keep])
     flipped = reversed_closed = still = 0
     ncomp = 0
     if orient:
@@ -757,7 +798,7 @@ def repair(mesh, *, weld=True, drop_degenerate=True, drop_duplicates=True, orien
         if flipped:
             G = work.faces.copy()
             G[flips] = G[flips][:, [0, 2, 1]]
-            work = Mesh(V, G)
+            work = Mesh._of(V, G)
     report = RepairReport(welded, degenerate, duplicate, flipped, ncomp, reversed_closed, still,
                           int(n - work.referenced_vertices.sum()))
     work._cache["cleaned"] = (work, RepairReport(components=ncomp, non_orientable_edges=still,
@@ -765,7 +806,7 @@ def repair(mesh, *, weld=True, drop_degenerate=True, drop_duplicates=True, orien
     return work, report
 
 
-def _validate(vertices, faces):
+def _validate(vertices, faces, copy=True):
     try:
         V = np.asarray(vertices)
     except Exception as exc:  # ragged lists and the like
@@ -785,7 +826,7 @@ def _validate(vertices, faces):
             raise MeshError(f"faces must be integers, got non-integer values ({F.dtype})")
     elif not np.issubdtype(F.dtype, np.integer):
         raise MeshError(f"faces must be (m, 3) integers, got {F.dtype}")
-    V = V.astype(np.float64)
+    V = V.astype(np.float64, copy=copy)
     bad = ~np.isfinite(V)
     if bad.any():
         row = int(np.argwhere(bad)[0, 0])
@@ -793,7 +834,7 @@ def _validate(vertices, faces):
     lo, hi = F.min(), F.max()
     if lo < 0 or hi >= len(V):
         raise MeshError(f"face indices must be in [0, {len(V) - 1}], got values in [{int(lo)}, {int(hi)}]")
-    F = F.astype(np.int64)
+    F = F.astype(np.int64, copy=copy)
     big = np.abs(V) > MAX_COORDINATE
     if big.any():
         row = int(np.argwhere(big)[0, 0])
@@ -886,7 +927,7 @@ def load(path, cache=None) -> Mesh:
     fast = _read_binary_ply(path, data) if ext == "ply" else None
     if fast is not None:  # a plain binary PLY of triangles: numpy alone, without importing trimesh (~2 s)
         try:
-            mesh = Mesh(*fast)
+            mesh = Mesh._of(*fast)
         except MeshError as exc:
             raise MeshFileError(f"cannot read mesh file {path}: {exc}") from None
         mesh.use_cache(cache)
@@ -987,7 +1028,7 @@ def weld(mesh: Mesh) -> Mesh:
     F = canonical[mesh.faces]
     if np.array_equal(F, mesh.faces):
         return mesh
-    return Mesh(mesh.vertices, F)
+    return Mesh._of(mesh.vertices, F)
 
 
 def _check_glb(path, data):

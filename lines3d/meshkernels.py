@@ -9,7 +9,7 @@ import numpy as np
 from ._jit import compile_kernels
 
 _NAMES = ("_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths",
-          "_unit_rows")
+          "_unit_rows", "_vertex_faces")
 #: Buckets (half-edges leaving one vertex) longer than this are sorted with a merge sort, not by insertion.
 _INSERTION_MAX = 32
 
@@ -195,3 +195,23 @@ def _unit_rows(X, unit, norm):
         norm[i] = r
         for c in range(3):
             unit[i, c] = X[i, c] / r if r > 0 else 0.0
+
+
+def _vertex_faces(F, n, offsets, faces):
+    """Counting sort of corners by vertex: faces[offsets[v]:offsets[v + 1]] are the faces of vertex v.
+
+    F : (m, 3) int; n : vertex count; offsets : (n + 1,) int out; faces : (3 m,) int (int32 or int64) out.
+    """
+    for v in range(n + 1):
+        offsets[v] = 0
+    for t in range(F.shape[0]):
+        for k in range(3):
+            offsets[F[t, k] + 1] += 1
+    for v in range(n):
+        offsets[v + 1] += offsets[v]
+    fill = offsets[:-1].copy()
+    for t in range(F.shape[0]):
+        for k in range(3):
+            v = F[t, k]
+            faces[fill[v]] = t
+            fill[v] += 1
