@@ -453,8 +453,6 @@ def dedupe(S: Strokes, tolerance=1.0, priority=PRIORITY, max_angle=30.0):
 
 
 def _remove_coincident(low: Strokes, high: Strokes, tol, cos_max):
-    from scipy.spatial import cKDTree
-
     h = tol / 4
     H = _densify(high, h)
     TH = _tangents(H)
@@ -467,18 +465,8 @@ def _remove_coincident(low: Strokes, high: Strokes, tol, cos_max):
 
     L = _densify(low, h)
     X, TX = L.points, _tangents(L)
-    k = min(4, len(H.points))
-    d, j = cKDTree(H.points).query(X, k=k, distance_upper_bound=tol * (1 + 1e-9))
-    d, j = d.reshape(len(X), k), j.reshape(len(X), k)
-    valid = j < len(H.points)
-    jj = np.where(valid, j, 0)
-    parallel = np.abs(np.einsum("nj,nkj->nk", TX, TH[jj])) >= cos_max
-    # where the point projects along the higher stroke: past an open end is not alongside it
-    along = arc[jj] + np.einsum("nkj,nkj->nk", X[:, None, :] - H.points[jj], TH[jj])
-    eps = 1e-9 * (1 + tol)
-    beyond = is_open[jj] & ((along < -eps) | (along > total[jj] + eps))
-    hit = valid & parallel & ~beyond
-    coin = hit.any(1)
+    first = _first_alongside(X, TX, H.points, TH, arc, total, is_open, tol, cos_max)
+    coin = first >= 0
     # ignore coincident runs shorter than tol (a shallow crossing, a touch)
     sid = L.stroke_ids()
     n = len(X)
@@ -498,8 +486,7 @@ def _remove_coincident(low: Strokes, high: Strokes, tol, cos_max):
     if coin.any():
         both = coin[:-1] & coin[1:] & (sid[1:] == sid[:-1])
         seg = np.linalg.norm(np.diff(X, axis=0), axis=1)
-        first_hit = np.argmax(hit, axis=1)
-        who = hkind[jj[np.arange(n), first_hit]]
+        who = hkind[np.maximum(first, 0)]
         for kk in np.unique(who[:-1][both]):
             gone[str(kk)] = float(seg[both & (who[:-1] == kk)].sum())
     touched = np.bincount(sid[coin], minlength=len(low)) > 0 if coin.any() else np.zeros(len(low), bool)
@@ -691,6 +678,72 @@ def _polyline_distance(points, poly):
     _compiled()["_point_polyline_distance"](np.ascontiguousarray(points, dtype=np.float64),
                                             np.ascontiguousarray(poly, dtype=np.float64), out)
     return out
+
+
+def _first_alongside(X, TX, P, TP, arc, total, is_open, tol, cos_max, k=4):
+    """(n,) for each point X[i] (n, 2) with unit tangent TX[i]: the nearest of its ``k`` nearest
+    samples P[j] (p, 2) within ``tol`` that runs alongside it, or -1. Alongside: tangents TX[i], TP[j]
+    within ``arccos(cos_max)`` of parallel, and X[i] not past an open end of j's stroke (its arc
+    position ``arc[j] + (X[i] - P[j]) . TP[j]`` in [0, total[j]] where ``is_open[j]``)."""
+    out = np.full(len(X), -1, np.int64)
+    if len(X) == 0 or len(P) == 0:
+        return out
+    lo, extent = P.min(axis=0), P.max(axis=0) - P.min(axis=0)
+    # cells of at least tol (a 3 x 3 block covers the disc), no more of them than a few per sample
+    cell = max(float(tol), 1e-12)
+    while (extent[0] / cell + 1) * (extent[1] / cell + 1) > 4 * len(P) + 1024:
+        cell *= 2
+    shape = np.floor(extent / cell).astype(np.int64) + 1
+    c = np.minimum(np.floor((P - lo) / cell).astype(np.int64), shape - 1)
+    key = c[:, 0] * shape[1] + c[:, 1]
+    order = np.argsort(key, kind="stable")
+    start = np.concatenate([[0], np.cumsum(np.bincount(key, minlength=shape[0] * shape[1]))])
+    f = np.ascontiguousarray
+    _compiled()["_grid_alongside"](f(X, dtype=np.float64), f(TX, dtype=np.float64), f(P, dtype=np.float64),
+                                   f(TP, dtype=np.float64), f(arc, dtype=np.float64), f(total, dtype=np.float64),
+                                   f(is_open, dtype=np.bool_), order, start, lo[0], lo[1], cell, shape[0], shape[1],
+                                   float(tol) * (1 + 1e-9), float(cos_max), 1e-9 * (1 + float(tol)), int(k), out)
+    return out
+
+
+def _grid_alongside(X, TX, P, TP, arc, total, is_open, order, start, x0, y0, cell, nx, ny, r, cos_max, eps, k,
+                    out):
+    """Compiled loop of :func:`_first_alongside` over a grid of P (``order`` sorted by cell, ``start``
+    the first of each cell x * ny + y); ties in distance keep the lower index of P."""
+    best_d = np.empty(k)
+    best_j = np.empty(k, np.int64)
+    r2 = r * r
+    for i in range(X.shape[0]):
+        px, py = X[i, 0], X[i, 1]
+        cx, cy = int(math.floor((px - x0) / cell)), int(math.floor((py - y0) / cell))
+        found = 0
+        for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
+            for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+                g = gx * ny + gy
+                for q in range(start[g], start[g + 1]):
+                    j = order[q]
+                    d = (P[j, 0] - px) ** 2 + (P[j, 1] - py) ** 2
+                    if d > r2:
+                        continue
+                    # insert (d, j) into the sorted k best
+                    pos = found
+                    while pos > 0 and (best_d[pos - 1] > d or (best_d[pos - 1] == d and best_j[pos - 1] > j)):
+                        if pos < k:
+                            best_d[pos], best_j[pos] = best_d[pos - 1], best_j[pos - 1]
+                        pos -= 1
+                    if pos < k:
+                        best_d[pos], best_j[pos] = d, j
+                        if found < k:
+                            found += 1
+        for q in range(found):
+            j = best_j[q]
+            if abs(TX[i, 0] * TP[j, 0] + TX[i, 1] * TP[j, 1]) < cos_max:
+                continue
+            along = arc[j] + (px - P[j, 0]) * TP[j, 0] + (py - P[j, 1]) * TP[j, 1]
+            if is_open[j] and (along < -eps or along > total[j] + eps):
+                continue
+            out[i] = j
+            break
 
 
 def _point_polyline_distance(P, Q, out):
@@ -976,7 +1029,7 @@ def _improve(A, B, perm, flip, pen, nbr, kicks, seed=0):
 # The ordering kernels: plain Python until _compiled() replaces each by its numba compilation
 # (cached on disk), so importing this module does not import numba.
 _KERNELS = ("_sxy", "_exy", "_d", "_cost", "_reverse", "_relocate", "_touch", "_try_item", "_local_search", "_next",
-            "_kicks", "_point_polyline_distance")
+            "_kicks", "_point_polyline_distance", "_grid_alongside")
 
 
 def _compiled():
