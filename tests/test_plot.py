@@ -180,6 +180,33 @@ def test_dedupe_keeps_crossings_and_distant_lines():
     assert same_strokes(D, S)
 
 
+def test_dedupe_grid_search_matches_brute_force():
+    """The compiled grid search of dedupe: for each point, the nearest of its 4 nearest samples within
+    the tolerance that runs alongside (parallel, not past an open end), as an all-pairs search finds it."""
+    from lines3d.plot import _first_alongside
+
+    rng = np.random.default_rng(5)
+    p, n, tol, cos_max = 900, 700, 0.7, np.cos(np.radians(30))
+    P = rng.uniform(0, 12, (p, 2))
+    P[:50] = P[50:100]  # exact ties in distance
+    X = rng.uniform(-1, 13, (n, 2))
+    TP, TX = (v / np.linalg.norm(v, axis=1)[:, None] for v in (rng.normal(size=(p, 2)), rng.normal(size=(n, 2))))
+    arc = rng.uniform(0, 5, p)
+    total, is_open = arc + rng.uniform(0, 2, p), rng.uniform(size=p) < 0.5
+    d = np.linalg.norm(X[:, None] - P[None], axis=2)
+    near = np.argsort(d, axis=1, kind="stable")[:, :4]  # ties: lower index first
+    expect = np.full(n, -1)
+    for i in range(n):
+        for j in near[i]:
+            along = arc[j] + (X[i] - P[j]) @ TP[j]
+            if d[i, j] <= tol and abs(TX[i] @ TP[j]) >= cos_max and not (is_open[j] and not -1e-9 <= along <= total[j]):
+                expect[i] = j
+                break
+    got = _first_alongside(X, TX, P, TP, arc, total, is_open, tol, cos_max)
+    assert (expect >= 0).sum() > 50  # the case is not empty
+    np.testing.assert_array_equal(got, expect)
+
+
 def test_dedupe_cuts_a_loop_where_it_leaves_coincidence():
     loop = circle((50, 50), 30, 400)
     arc = circle((50, 50), 30.3, 200, 0, np.pi)  # the upper half, drawn by a higher kind
