@@ -19,6 +19,7 @@ import os
 import select
 import sys
 import time
+import warnings
 
 import numpy as np
 
@@ -131,7 +132,11 @@ def _fork_slab(U, G, slab, i):
     except OSError:
         return None
     try:
-        pid = os.fork()
+        with warnings.catch_warnings():
+            # Python 3.12+ warns that a child of a multi-threaded process may deadlock: numba's idle
+            # pool threads are not inherited, and the child only runs numpy and libigl, then _exit()s.
+            warnings.filterwarnings("ignore", message=".*fork.*", category=DeprecationWarning)
+            pid = os.fork()
     except OSError:
         os.close(r)
         os.close(w)
