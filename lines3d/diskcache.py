@@ -1,10 +1,11 @@
-"""On-disk cache of a mesh's precomputed fields (repair, smooth surface, curvature).
+"""On-disk cache of a mesh's precomputed fields (the parsed file, repair, smooth surface, curvature).
 
 A second run on the same mesh loads these instead of recomputing them (issue 4: the 1M-face
 precompute is several seconds). Entries are ``.npz`` files of plain arrays, read with
 ``allow_pickle=False``: loading one never runs code. They are
 
-- keyed by a hash of the vertex and face arrays, the options that change the result, the
+- keyed by a hash of the vertex and face arrays (of the file's bytes, for a parsed file, with the
+  versions of the packages that parse it), the options that change the result, the
   cache ``FORMAT``, the lines3d version, the libigl version and the source of the modules
   that compute the fields, so an entry is never stale: any change is a different key;
 - written to a temporary file in the cache folder and renamed into place (atomic: a reader

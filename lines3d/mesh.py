@@ -1,6 +1,7 @@
 """The validated triangle mesh and its cached, view-independent fields."""
 from __future__ import annotations
 
+import hashlib
 import logging
 import os
 import re
@@ -892,7 +893,9 @@ def load(path, cache=None) -> Mesh:
     """Load a triangle mesh file (.obj, .ply, .off, .stl or .glb), keeping the vertex order.
 
     ``cache``: keep the repair, smooth surfaces and curvature in a disk cache (see
-    :meth:`Mesh.use_cache`: True for the default folder, a folder, or a DiskCache).
+    :meth:`Mesh.use_cache`: True for the default folder, a folder, or a DiskCache). The parsed
+    arrays are kept too, keyed by a hash of the file's bytes, so the same file loads without
+    being parsed again.
 
     The file is read from its own bytes only: references to other files (an OBJ's material
     library and textures, a glTF's external buffers) are not followed. The mesh is returned
@@ -922,16 +925,83 @@ def load(path, cache=None) -> Mesh:
         raise MeshFileError(f"cannot read mesh file {path}: {exc.strerror or exc}") from None
     if not data:
         raise MeshFileError(f"mesh file is empty: {path}")
+    from . import diskcache
+
+    store = diskcache.resolve(cache)
+    file_key = None
+    if store is not None:  # the mesh of these very bytes, stored by an earlier load: no parse, no copy
+        file_key = store.key("file", hashlib.blake2b(data, digest_size=20).hexdigest(), format=ext,
+                             readers=_reader_versions())
+        mesh = _from_file_entry(store, file_key)
+        if mesh is not None:
+            return mesh.cleaned()
+    mesh = _parse(path, ext, data)
+    mesh.use_cache(store)
+    try:
+        cleaned = mesh.cleaned()
+    except MeshFileError:
+        raise
+    except MeshError as exc:
+        raise MeshFileError(f"cannot read mesh file {path}: {exc}") from None
+    if file_key is not None:
+        store.put(file_key, {"vertices": mesh.vertices, "faces": mesh.faces, "digest": np.array(mesh._cache["digest"])})
+    return cleaned
+
+
+_READERS = None
+
+
+def _reader_versions():
+    """The versions of the packages whose code parses mesh files (a part of the file entries' key)."""
+    global _READERS
+    if _READERS is None:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            _READERS = ("numpy", version("numpy"), "trimesh", version("trimesh"))
+        except PackageNotFoundError:  # pragma: no cover - not installed as distributions
+            _READERS = ("?",)
+    return _READERS
+
+
+def _from_file_entry(store, key):
+    """The (uncleaned) Mesh of a stored file entry, using ``store``, or None (a miss; a bad entry is deleted)."""
+    d = store.get(key)
+    if d is None:
+        return None
+    try:
+        V, F = d["vertices"], d["faces"]
+        # these arrays passed Mesh's validation when they were stored, and the CRC says they are the
+        # same bytes: the shape and range checks are enough (no MeshError path, no copy)
+        mesh = Mesh.__new__(Mesh)
+        mesh.vertices = _frozen(_fits(V, (len(V), 3), None, "vertices"))
+        mesh.faces = _frozen(_fits(F, (len(F), 3), len(V), "faces"))
+        if not len(F):
+            raise ValueError("faces: none")
+        mesh._cache, mesh._disk_cache = {}, None
+        digest = str(d["digest"])
+        if not re.fullmatch(r"[0-9a-f]{40}", digest):
+            raise ValueError("digest: not a digest")
+    except (ValueError, KeyError, TypeError, IndexError) as exc:
+        store.hits -= 1
+        store.misses += 1
+        store.reject(key, exc)
+        return None
+    mesh.use_cache(store)
+    mesh._cache["digest"] = digest  # the digest of these arrays, computed when the entry was stored
+    return mesh
+
+
+def _parse(path, ext, data) -> Mesh:
+    """The Mesh (not yet cleaned) in a file's bytes; MeshFileError naming ``path`` if there is none."""
     if ext == "glb":
         _check_glb(path, data)
     fast = _read_binary_ply(path, data) if ext == "ply" else None
     if fast is not None:  # a plain binary PLY of triangles: numpy alone, without importing trimesh (~2 s)
         try:
-            mesh = Mesh._of(*fast)
+            return Mesh._of(*fast)
         except MeshError as exc:
             raise MeshFileError(f"cannot read mesh file {path}: {exc}") from None
-        mesh.use_cache(cache)
-        return mesh.cleaned()
     import io
 
     import trimesh
@@ -949,8 +1019,7 @@ def load(path, cache=None) -> Mesh:
     try:
         mesh = _from_trimesh(obj)
         _check_complete(path, mesh, data)
-        mesh.use_cache(cache)
-        return mesh.cleaned()
+        return mesh
     except MeshFileError:
         raise
     except MeshError as exc:

@@ -180,19 +180,58 @@ def test_load_caches_the_repair_too(tmp_path, monkeypatch):
     trimesh.Trimesh(V, F, process=False).export(path)
     cache = DiskCache(tmp_path / "cache")
     first = lines3d.load(path, cache=cache)
-    assert not np.array_equal(first.faces, F) and cache.writes == 2  # flipped back; the repair's edges
+    # flipped back; stored: the repair's edges, the repair, the parsed file
+    assert not np.array_equal(first.faces, F) and cache.writes == 3
+
     def no_repair(*a, **k):
-        raise AssertionError("repair ran on a cache hit")
+        raise AssertionError("repair or parse ran on a cache hit")
 
     monkeypatch.setattr(mesh_module, "repair", no_repair)
+    monkeypatch.setattr(mesh_module, "_parse", no_repair)
     second = lines3d.load(path, cache=cache)
-    assert cache.hits == 1 and second.repair_report == first.repair_report
+    assert cache.hits == 2 and second.repair_report == first.repair_report  # the file, the repair
     assert np.array_equal(second.faces, first.faces) and second.cleaned() is second
     second.curvature(45.0, 0.0)
     computed = Curvature.computed
     third = lines3d.load(path, cache=cache)
     third.curvature(45.0, 0.0)
-    assert Curvature.computed == computed and cache.hits == 4  # repair, smooth surface, curvature
+    assert Curvature.computed == computed and cache.hits == 6  # file, repair, smooth surface, curvature
+
+
+def test_load_parses_a_changed_file_again(tmp_path):
+    """The parsed-file entry is keyed by the file's bytes: a file rewritten in place (same name, same
+    size) is parsed again, never served from the entry of its old content."""
+    V, F = meshes.torus(nu=30, nv=12)
+    path = tmp_path / "t.obj"
+    import trimesh
+
+    trimesh.Trimesh(V, F, process=False).export(path)
+    cache = DiskCache(tmp_path / "cache")
+    first = lines3d.load(path, cache=cache)
+    size = path.stat().st_size
+    trimesh.Trimesh(V * 2.0, F, process=False).export(path)
+    assert abs(path.stat().st_size - size) < 0.2 * size
+    second = lines3d.load(path, cache=cache)
+    np.testing.assert_allclose(second.vertices, 2.0 * first.vertices, rtol=1e-6)
+
+
+def test_a_foreign_file_entry_is_a_miss(tmp_path):
+    """A file entry whose arrays do not make a mesh (faces past the vertices) is deleted and the file parsed."""
+    V, F = meshes.torus(nu=30, nv=12)
+    path = tmp_path / "t.obj"
+    import trimesh
+
+    trimesh.Trimesh(V, F, process=False).export(path)
+    cache = DiskCache(tmp_path / "cache")
+    first = lines3d.load(path, cache=cache)
+    files = [p for p, _, _ in cache.entries() if np.load(p)["__key__"].item() and "digest" in np.load(p).files]
+    assert len(files) == 1
+    with np.load(files[0]) as z:
+        key, d = z["__key__"].item(), {k: z[k] for k in z.files if k != "__key__"}
+    d["faces"] = d["faces"] + len(d["vertices"])
+    cache.put(key, d)
+    second = lines3d.load(path, cache=cache)
+    assert cache.rejected == 1 and np.array_equal(second.faces, first.faces)
 
 
 _WRITER = textwrap.dedent("""
@@ -244,6 +283,7 @@ def test_cli_uses_the_cache_unless_told_not_to(tmp_path):
     plain = draw("--no-cache")
     assert entries(tmp_path / "default") == []
     assert draw() == plain
-    assert len(entries(tmp_path / "default")) == 5  # repair, edges, dihedral angles, smooth surface, curvature
+    # the parsed file, repair, edges, dihedral angles, smooth surface, curvature
+    assert len(entries(tmp_path / "default")) == 6
     assert draw() == plain  # from the cache: the same bytes
-    assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 5
+    assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 6
