@@ -72,15 +72,22 @@ def principal_curvature(U, G, parts=None):
     out = (np.empty((k, 3)), np.empty((k, 3)), np.empty(k), np.empty(k))
     bad = []
     children = [_fork_slab(U, G, slab, i) for i in range(1, parts)]
-    start = time.perf_counter()
-    bad.append(_place(out, slab == 0, _fit_slab(U, G, slab, 0)))
-    deadline = time.monotonic() + CHILD_GRACE + 3 * (time.perf_counter() - start)
-    for i, child in enumerate(children, start=1):
-        own = slab == i
-        rows = _collect(child, int(own.sum()), deadline)
-        if rows is None:  # the child failed: fit its slab here
-            rows = _fit_slab(U, G, slab, i)
-        bad.append(_place(out, own, rows))
+    try:
+        start = time.perf_counter()
+        bad.append(_place(out, slab == 0, _fit_slab(U, G, slab, 0)))
+        deadline = time.monotonic() + CHILD_GRACE + 3 * (time.perf_counter() - start)
+        for i in range(1, parts):
+            own = slab == i
+            child, children[i - 1] = children[i - 1], None
+            rows = _collect(child, int(own.sum()), deadline)
+            if rows is None:  # the child failed: fit its slab here
+                rows = _fit_slab(U, G, slab, i)
+            bad.append(_place(out, own, rows))
+    finally:  # interrupted (KeyboardInterrupt, MemoryError): leave no child behind
+        for child in children:
+            if child is not None:
+                os.close(child[1])
+                _kill(child[0])
     return out + (np.sort(np.concatenate(bad)),)
 
 
@@ -162,6 +169,7 @@ def _collect(child, n, deadline):
     if child is None:
         return None
     pid, r = child
+    data = None
     try:
         data = _read_all(r, deadline)
     finally:

@@ -118,3 +118,31 @@ def test_mesh_curvature_uses_the_slabs(monkeypatch):
     got = Mesh(V, F).curvature(45.0, 2.0)
     for name in ("k1", "k2", "e1", "e2", "C"):
         np.testing.assert_array_equal(getattr(got, name), getattr(ref, name))
+
+
+def test_interrupted_fit_leaves_no_child(fit_input, monkeypatch):
+    """An exception in this process's own slab (a KeyboardInterrupt, say) kills and reaps the children."""
+    U, G = fit_input
+    parent, real = os.getpid(), libigl_fit._fit_slab
+    started = []
+    real_fork = libigl_fit._fork_slab
+
+    def fork(*args):
+        child = real_fork(*args)
+        started.append(child[0])
+        return child
+
+    def fit(*args):
+        if os.getpid() == parent:
+            raise KeyboardInterrupt
+        time.sleep(60)
+        return real(*args)
+
+    monkeypatch.setattr(libigl_fit, "_fork_slab", fork)
+    monkeypatch.setattr(libigl_fit, "_fit_slab", fit)
+    with pytest.raises(KeyboardInterrupt):
+        libigl_fit.principal_curvature(U, G, parts=3)
+    assert len(started) == 2
+    for pid in started:
+        with pytest.raises(ChildProcessError):
+            os.waitpid(pid, os.WNOHANG)  # already reaped
