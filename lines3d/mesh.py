@@ -223,7 +223,8 @@ def _edge_topology(faces, with_order=False):
     order, inverse = np.empty(F.size, np.int64), np.empty(F.size, np.int64)
     edges, count = np.empty((F.size, 2), np.int64), np.empty(F.size, np.int64)
     ne = compiled()["_edge_sort"](F, n, order, inverse, edges, count)
-    out = edges[:ne].copy(), inverse.reshape(-1, 3), count[:ne].copy()
+    # views, not copies: the unwritten tails of the (3m,) buffers were never touched, so they cost no memory
+    out = edges[:ne], inverse.reshape(-1, 3), count[:ne]
     return out + (order,) if with_order else out
 
 
@@ -1082,7 +1083,9 @@ def _read_binary_ply(path, data):
     face = np.frombuffer(data, fdt, m, body + n * vdt.itemsize)
     if m and not np.all(face[lists[0] + "#n"] == 3):
         return None  # polygons (or a count that is not 3): trimesh triangulates them
-    V = np.stack([vert["x"], vert["y"], vert["z"]], axis=1).astype(np.float64)
+    V = np.empty((n, 3))
+    for k, name in enumerate("xyz"):
+        V[:, k] = vert[name]
     return V, face[lists[0]].astype(np.int64)
 
 
