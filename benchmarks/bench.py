@@ -506,7 +506,10 @@ class Bench:
               f"Median of {self.reps} pairs in one fresh process, run in alternating order; the first call "
               "(numba cache load) is reported on its own. The ratio is of the medians; 'from the minima' uses "
               "each side's fastest run (noise only adds time). 'ours total' includes smooth_surface (normals, "
-              "adjacency, crease split), the libigl call, the derivative tensor, smoothing and feature size.")
+              "adjacency, crease split), the libigl call, the derivative tensor, smoothing and feature size. "
+              "lines3d runs libigl's fit in NUMBA_NUM_THREADS slabs in forked processes (lines3d.libigl_fit) "
+              "against the single call alone, so with 2 threads 'on top' can be negative; --threads 1 gives "
+              "the one-process figure.")
         for name, prof, tot in prof_tables:
             table(f"Precompute profile, {name} (cProfile, inclusive times overlap)",
                   ["function", "calls", "cum s", "self s"],
@@ -563,9 +566,10 @@ class Bench:
               [[res["name"], sec(median(walls)), sec(min(walls)), len(walls), sec(res["cache_fill"][0]),
                 f"{res['cache_bytes'] / 1e6:.0f}", "<= 2 s (1M)" if big else "(1M only)",
                 ("met" if median(walls) <= 2 else "not met") if big else "-"]],
-              "The first run with an empty cache folder computes and stores the repair, edges, dihedral angles, "
-              "smooth surface and curvature (untimed here: 'cache-filling run'); the timed runs load them "
-              "(memory-mapped .npz) and do the rest as a cold run does: read the PLY, one view, SVG.")
+              "The first run with an empty cache folder computes and stores the parsed file, the repair, edges, "
+              "dihedral angles, smooth surface, curvature and vertex-to-face lists (untimed here: 'cache-filling "
+              "run'); the timed runs load them (memory-mapped .npz; the file is read and hashed, not parsed) and "
+              "do the rest as a cold run does: one view, SVG.")
 
     def cli(self):
         res = self.cli_runs()
