@@ -516,14 +516,14 @@ def merge(S: Strokes, tolerance=0.5, merge_kinds=False) -> Strokes:
     P = len(S)
     if P == 0:
         return S
-    from scipy.spatial import cKDTree
+    from . import grid2d
 
     counts = S.counts
     is_open = ~S.closed & (counts > 0)
     ends = np.stack([S.offsets[:-1], S.offsets[1:] - 1], 1)  # point index of each end: 2 s, 2 s + 1
     eid = np.flatnonzero(np.repeat(is_open, 2))
     E = S.points[ends.reshape(-1)[eid]]
-    pairs = cKDTree(E).query_pairs(tol, output_type="ndarray") if len(E) > 1 else np.zeros((0, 2), int)
+    pairs = grid2d.pairs(grid2d.build(E, min_cell=tol), tol) if len(E) > 1 else np.zeros((0, 2), int)
     partner = np.full(2 * P, -1, np.int64)
     if len(pairs):
         a, b = eid[pairs[:, 0]], eid[pairs[:, 1]]
@@ -685,23 +685,16 @@ def _first_alongside(X, TX, P, TP, arc, total, is_open, tol, cos_max, k=4):
     samples P[j] (p, 2) within ``tol`` that runs alongside it, or -1. Alongside: tangents TX[i], TP[j]
     within ``arccos(cos_max)`` of parallel, and X[i] not past an open end of j's stroke (its arc
     position ``arc[j] + (X[i] - P[j]) . TP[j]`` in [0, total[j]] where ``is_open[j]``)."""
+    from . import grid2d
+
     out = np.full(len(X), -1, np.int64)
     if len(X) == 0 or len(P) == 0:
         return out
-    lo, extent = P.min(axis=0), P.max(axis=0) - P.min(axis=0)
-    # cells of at least tol (a 3 x 3 block covers the disc), no more of them than a few per sample
-    cell = max(float(tol), 1e-12)
-    while (extent[0] / cell + 1) * (extent[1] / cell + 1) > 4 * len(P) + 1024:
-        cell *= 2
-    shape = np.floor(extent / cell).astype(np.int64) + 1
-    c = np.minimum(np.floor((P - lo) / cell).astype(np.int64), shape - 1)
-    key = c[:, 0] * shape[1] + c[:, 1]
-    order = np.argsort(key, kind="stable")
-    start = np.concatenate([[0], np.cumsum(np.bincount(key, minlength=shape[0] * shape[1]))])
+    g = grid2d.build(P, min_cell=tol)  # cells of at least tol: a 3 x 3 block covers the disc
     f = np.ascontiguousarray
-    _compiled()["_grid_alongside"](f(X, dtype=np.float64), f(TX, dtype=np.float64), f(P, dtype=np.float64),
+    _compiled()["_grid_alongside"](f(X, dtype=np.float64), f(TX, dtype=np.float64), g.points,
                                    f(TP, dtype=np.float64), f(arc, dtype=np.float64), f(total, dtype=np.float64),
-                                   f(is_open, dtype=np.bool_), order, start, lo[0], lo[1], cell, shape[0], shape[1],
+                                   f(is_open, dtype=np.bool_), g.order, g.start, g.x0, g.y0, g.cell, g.nx, g.ny,
                                    float(tol) * (1 + 1e-9), float(cos_max), 1e-9 * (1 + float(tol)), int(k), out)
     return out
 
@@ -899,7 +892,7 @@ def order(S: Strokes, origin=(0.0, 0.0), improve=True, kicks=None, neighbours=16
 
 def _order_layer(S, sel, pen, improve, kicks, neighbours):
     """[(stroke, reversed, loop start vertex)] in drawing order for the strokes ``sel`` of one layer."""
-    from scipy.spatial import cKDTree
+    from . import grid2d
 
     n = len(sel)
     X = S.points
@@ -914,19 +907,11 @@ def _order_layer(S, sel, pen, improve, kicks, neighbours):
     revs = np.concatenate([np.zeros(len(op), bool), np.ones(len(op), bool), np.zeros(len(ring), bool)])
     # greedy nearest neighbour
     alive = np.ones(n, bool)
-    tree = cKDTree(X[pts])
+    grid = grid2d.build(X[pts])
     p = X[a_idx[0]] if pen is None else pen
     perm, flip, entry = np.empty(n, np.int64), np.zeros(n, bool), a_idx.copy()
     for step in range(n):
-        k = min(8, len(pts))
-        while True:
-            _, j = tree.query(p, k=k)
-            j = np.atleast_1d(j)
-            ok = alive[items[j]]
-            if ok.any() or k == len(pts):
-                break
-            k = min(4 * k, len(pts))
-        c = j[np.argmax(ok)]
+        c = int(grid2d.knn(grid, p, 1, alive=alive, owner=items)[1][0, 0])  # the nearest entry still unused
         it = items[c]
         alive[it] = False
         perm[step] = it
@@ -939,7 +924,7 @@ def _order_layer(S, sel, pen, improve, kicks, neighbours):
         left = alive[items]
         if step + 1 < n and left.sum() < len(items) // 2:
             items, pts, revs = items[left], pts[left], revs[left]
-            tree = cKDTree(X[pts])
+            grid = grid2d.build(X[pts])
     A, B = X[a_idx].copy(), X[b_idx - 1].copy()
     A[loop] = B[loop] = X[entry[loop]]
     if improve and n > 1:
@@ -993,12 +978,12 @@ def _cost_py(A, B, perm, flip, pen):
 
 def _neighbours(A, B, k):
     """(n, k) for each item the k other items nearest to either of its ends (-1 pads), nearest first."""
-    from scipy.spatial import cKDTree
+    from . import grid2d
 
     n = len(A)
     k = max(1, min(int(k), n - 1))
     P = np.concatenate([A, B])
-    dist, idx = cKDTree(P).query(P, k=min(k + 2, 2 * n))
+    dist, idx = grid2d.knn(grid2d.build(P), P, min(k + 2, 2 * n))
     dist, idx = dist.reshape(2 * n, -1), idx.reshape(2 * n, -1) % n
     cand = np.concatenate([idx[:n], idx[n:]], axis=1)
     d = np.concatenate([dist[:n], dist[n:]], axis=1)
