@@ -6,7 +6,7 @@ within 3 rings of it. So the vertices are cut into ``parts`` slabs along the lon
 each slab is fitted on its sub-mesh (the faces within 3 rings of the slab, vertices renumbered in
 their original order, faces kept in their original order), which gives libigl the same neighbour lists
 and so the same results, bit for bit, as the whole mesh (tests/test_libigl_fit.py). Slab 0 is fitted
-in this process, the others in forked children that send their rows back through a pipe.
+in this process, the others in forked children that write their rows into shared memory.
 
 Forking is used only on Linux, for meshes of at least ``MIN_VERTICES`` vertices, and with as many
 parts as numba may use threads (``NUMBA_NUM_THREADS``; 1 gives the single-process fit). A child that
@@ -15,6 +15,7 @@ depends on the children.
 """
 from __future__ import annotations
 
+import mmap
 import os
 import select
 import sys
@@ -79,7 +80,7 @@ def principal_curvature(U, G, parts=None):
         for i in range(1, parts):
             own = slab == i
             child, children[i - 1] = children[i - 1], None
-            rows = _collect(child, int(own.sum()), deadline)
+            rows = _collect(child, deadline)
             if rows is None:  # the child failed: fit its slab here
                 rows = _fit_slab(U, G, slab, i)
             bad.append(_place(out, own, rows))
@@ -88,6 +89,7 @@ def principal_curvature(U, G, parts=None):
             if child is not None:
                 os.close(child[1])
                 _kill(child[0])
+                child[2].close()
     return out + (np.sort(np.concatenate(bad)),)
 
 
@@ -101,10 +103,11 @@ def _slabs(U, parts):
 
 def _sub_mesh(U, G, own):
     """The faces within 3 rings of the ``own`` vertices: (positions, faces, vertex ids), both in order."""
-    near = own.copy()
-    for _ in range(3):
-        near[G[near[G].any(axis=1)].reshape(-1)] = True
-    Gs = G[near[G].all(axis=1)]
+    from .meshkernels import compiled
+
+    near, keep = own.copy(), np.empty(len(G), bool)
+    compiled()["_ring_faces"](G, near, 3, keep)
+    Gs = G[keep]
     used = np.zeros(len(U), bool)
     used[Gs.reshape(-1)] = True
     vid = np.flatnonzero(used)
@@ -127,16 +130,26 @@ def _fit_slab(U, G, slab, i):
 
 
 def _place(out, own, rows):
+    at = np.flatnonzero(own)
     for dst, src in zip(out, rows[:4]):
-        dst[own] = src
+        dst[at] = src
     return rows[4]
 
 
 def _fork_slab(U, G, slab, i):
-    """Start a child that fits slab ``i`` and writes its rows to a pipe: (pid, read fd), or None."""
+    """Start a child that fits slab ``i`` into shared memory: (pid, read fd, buffer, rows), or None.
+
+    The child writes its rows into the buffer (:func:`_rows`), then one byte to the pipe, and exits.
+    """
+    n = int((slab == i).sum())
+    try:
+        buf = mmap.mmap(-1, 8 * (1 + 9 * n))  # anonymous and shared with the child
+    except (OSError, ValueError):
+        return None
     try:
         r, w = os.pipe()
     except OSError:
+        buf.close()
         return None
     try:
         with warnings.catch_warnings():
@@ -147,61 +160,53 @@ def _fork_slab(U, G, slab, i):
     except OSError:
         os.close(r)
         os.close(w)
+        buf.close()
         return None
-    if pid == 0:  # the child: fit, send, and leave without running any of the parent's exit code
+    if pid == 0:  # the child: fit, store, and leave without running any of the parent's exit code
         status = 1
         try:
             os.close(r)
             rows = _fit_slab(U, G, slab, i)
-            with os.fdopen(w, "wb") as fh:
-                fh.write(np.int64(len(rows[4])).tobytes())
-                for a in rows:
-                    fh.write(np.ascontiguousarray(a).tobytes())
+            np.frombuffer(buf, np.int64, 1)[0] = len(rows[4])
+            for dst, src in zip(_rows(buf, n, len(rows[4])), rows):
+                dst[...] = src
+            os.write(w, b"1")
             status = 0
         finally:
             os._exit(status)
     os.close(w)
-    return pid, r
+    return pid, r, buf, n
 
 
-def _collect(child, n, deadline):
-    """The rows the child sends for its ``n`` vertices, or None if it fails or misses the deadline."""
+def _rows(buf, n, nbad):
+    """Views of a child's buffer: d1, d2 (n, 3), pv1, pv2 (n,), bad (nbad,), after its bad count (int64)."""
+    a = np.frombuffer(buf, np.float64)
+    return (a[1:1 + 3 * n].reshape(n, 3), a[1 + 3 * n:1 + 6 * n].reshape(n, 3), a[1 + 6 * n:1 + 7 * n],
+            a[1 + 7 * n:1 + 8 * n], a[1 + 8 * n:1 + 8 * n + nbad].view(np.int64))
+
+
+def _collect(child, deadline):
+    """Copies of the rows a child stored, or None if it failed or missed the deadline (then it is killed)."""
     if child is None:
         return None
-    pid, r = child
-    data = None
+    pid, r, buf, n = child
+    done = False
     try:
-        data = _read_all(r, deadline)
+        wait = deadline - time.monotonic()
+        done = wait > 0 and bool(select.select([r], [], [], wait)[0]) and os.read(r, 1) == b"1"
     finally:
         os.close(r)
-        if data is None:
-            _kill(pid)
+        if done:
+            done = os.WIFEXITED(status := os.waitpid(pid, 0)[1]) and os.WEXITSTATUS(status) == 0
         else:
-            os.waitpid(pid, 0)
-    if data is None or len(data) < 8:
-        return None
-    nbad = int(np.frombuffer(data[:8], np.int64)[0])
-    sizes = (24 * n, 24 * n, 8 * n, 8 * n, 8 * nbad)
-    if nbad < 0 or len(data) != 8 + sum(sizes):
-        return None
-    rows, at = [], 8
-    for size, shape, dtype in zip(sizes, ((n, 3), (n, 3), (n,), (n,), (nbad,)), (np.float64,) * 4 + (np.int64,)):
-        rows.append(np.frombuffer(data, dtype, size // 8, at).reshape(shape))
-        at += size
-    return tuple(rows)
-
-
-def _read_all(fd, deadline):
-    """Everything written to ``fd`` until the writer closes it, or None at the deadline."""
-    chunks = []
-    while True:
-        wait = deadline - time.monotonic()
-        if wait <= 0 or not select.select([fd], [], [], wait)[0]:
+            _kill(pid)
+    try:
+        if not done:
             return None
-        chunk = os.read(fd, 1 << 22)
-        if not chunk:
-            return b"".join(chunks)
-        chunks.append(chunk)
+        nbad = int(np.frombuffer(buf, np.int64, 1)[0])
+        return tuple(np.array(v) for v in _rows(buf, n, nbad)) if 0 <= nbad <= n else None
+    finally:
+        buf.close()
 
 
 def _kill(pid):

@@ -9,7 +9,7 @@ import numpy as np
 from ._jit import compile_kernels
 
 _NAMES = ("_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths",
-          "_unit_rows", "_vertex_faces")
+          "_unit_rows", "_vertex_faces", "_ring_faces")
 #: Buckets (half-edges leaving one vertex) longer than this are sorted with a merge sort, not by insertion.
 _INSERTION_MAX = 32
 
@@ -215,3 +215,20 @@ def _vertex_faces(F, n, offsets, faces):
             v = F[t, k]
             faces[fill[v]] = t
             fill[v] += 1
+
+
+def _ring_faces(G, near, rings, keep):
+    """Grow the vertex mask ``near`` (n,) bool in place by ``rings`` rings over the faces G (m, 3) (each
+    ring adds the corners of every face touching the mask), then keep[f] = all three corners of f are in it."""
+    m = G.shape[0]
+    touch = np.empty(m, np.bool_)
+    for _ in range(rings):
+        for f in range(m):
+            touch[f] = near[G[f, 0]] or near[G[f, 1]] or near[G[f, 2]]
+        for f in range(m):
+            if touch[f]:
+                near[G[f, 0]] = True
+                near[G[f, 1]] = True
+                near[G[f, 2]] = True
+    for f in range(m):
+        keep[f] = near[G[f, 0]] and near[G[f, 1]] and near[G[f, 2]]

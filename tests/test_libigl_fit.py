@@ -83,6 +83,14 @@ def test_failed_child_is_refitted_here(fit_input, monkeypatch):
     assert_same(libigl_fit.principal_curvature(U, G, parts=3), serial(U, G))
 
 
+def test_killed_child_is_refitted_here(fit_input, monkeypatch):
+    import signal
+
+    U, G = fit_input
+    in_children(monkeypatch, lambda: os.kill(os.getpid(), signal.SIGKILL))
+    assert_same(libigl_fit.principal_curvature(U, G, parts=2), serial(U, G))
+
+
 def test_no_fork_falls_back(fit_input, monkeypatch):
     U, G = fit_input
     monkeypatch.setattr(libigl_fit, "_fork_slab", lambda *args: None)
