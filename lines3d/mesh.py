@@ -371,18 +371,11 @@ class Mesh:
         return tuple(out) + (_frozen(consistent),)
 
     def _compute_topology(self):
+        from .meshkernels import compiled
+
         edges, face_edges, count, order = _edge_topology(self.faces, with_order=True)
-        first = np.concatenate([[0], np.cumsum(count)[:-1]])
-        two = count >= 2
-        # the first two half-edges of each edge: face = half-edge // 3
-        h = np.full((len(edges), 2), -1, np.int64)
-        h[:, 0] = order[first]
-        h[two, 1] = order[first[two] + 1]
-        edge_faces = np.where(h >= 0, h // 3, -1)
-        # does each half-edge run from the lower to the higher vertex index?
-        F = self.faces
-        rising = (F < np.roll(F, -1, axis=1)).reshape(-1)
-        consistent = two & (rising[h[:, 0]] != rising[np.maximum(h[:, 1], 0)])
+        edge_faces, consistent = np.empty((len(edges), 2), np.int64), np.empty(len(edges), bool)
+        compiled()["_edge_faces"](self.faces, order, count, edge_faces, consistent)  # one pass, no temporaries
         return _frozen(edges), _frozen(face_edges), _frozen(count), _frozen(edge_faces), _frozen(consistent)
 
     @property

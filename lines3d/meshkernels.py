@@ -9,7 +9,7 @@ import numpy as np
 from ._jit import compile_kernels
 
 _NAMES = ("_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths",
-          "_unit_rows", "_vertex_faces", "_ring_faces")
+          "_unit_rows", "_vertex_faces", "_ring_faces", "_edge_faces")
 #: Buckets (half-edges leaving one vertex) longer than this are sorted with a merge sort, not by insertion.
 _INSERTION_MAX = 32
 
@@ -232,3 +232,25 @@ def _ring_faces(G, near, rings, keep):
                 near[G[f, 2]] = True
     for f in range(m):
         keep[f] = near[G[f, 0]] and near[G[f, 1]] and near[G[f, 2]]
+
+
+def _edge_faces(faces, order, count, edge_faces, consistent):
+    """From :func:`_edge_sort`'s half-edges ``order`` (3m,) grouped by edge and ``count`` (e,): the first
+    two faces of each edge, ``edge_faces`` (e, 2) (-1 where absent), and ``consistent`` (e,): whether
+    those two half-edges run opposite ways (one from the lower to the higher vertex, one back)."""
+    pos = 0
+    for e in range(count.shape[0]):
+        h0 = order[pos]
+        f0, k0 = h0 // 3, h0 % 3
+        edge_faces[e, 0] = f0
+        if count[e] >= 2:
+            h1 = order[pos + 1]
+            f1, k1 = h1 // 3, h1 % 3
+            edge_faces[e, 1] = f1
+            rise0 = faces[f0, k0] < faces[f0, (k0 + 1) % 3]
+            rise1 = faces[f1, k1] < faces[f1, (k1 + 1) % 3]
+            consistent[e] = rise0 != rise1
+        else:
+            edge_faces[e, 1] = -1
+            consistent[e] = False
+        pos += count[e]
