@@ -24,7 +24,7 @@ import warnings
 
 import numpy as np
 
-#: Meshes with fewer vertices are fitted in one call: a fork and its pipe cost more than they save.
+#: Meshes with fewer vertices are fitted in one call: a fork and the halo cost more than they save.
 MIN_VERTICES = 20_000
 #: At most this many processes (the fit is memory-light, but each child holds a copy-on-write image).
 MAX_PARTS = 8
