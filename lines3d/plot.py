@@ -690,49 +690,26 @@ def _first_alongside(X, TX, P, TP, arc, total, is_open, tol, cos_max, k=4):
     out = np.full(len(X), -1, np.int64)
     if len(X) == 0 or len(P) == 0:
         return out
-    g = grid2d.build(P, min_cell=tol)  # cells of at least tol: a 3 x 3 block covers the disc
+    g = grid2d.build(P, min_cell=tol)
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    _, near = grid2d.knn(g, X, k, float(tol) * (1 + 1e-9))  # nearest first, -1 pads
     f = np.ascontiguousarray
-    _compiled()["_grid_alongside"](f(X, dtype=np.float64), f(TX, dtype=np.float64), g.points,
-                                   f(TP, dtype=np.float64), f(arc, dtype=np.float64), f(total, dtype=np.float64),
-                                   f(is_open, dtype=np.bool_), g.order, g.start, g.x0, g.y0, g.cell, g.nx, g.ny,
-                                   float(tol) * (1 + 1e-9), float(cos_max), 1e-9 * (1 + float(tol)), int(k), out)
+    _compiled()["_first_alongside_of"](near, X, f(TX, dtype=np.float64), g.points, f(TP, dtype=np.float64),
+                                       f(arc, dtype=np.float64), f(total, dtype=np.float64),
+                                       f(is_open, dtype=np.bool_), float(cos_max), 1e-9 * (1 + float(tol)), out)
     return out
 
 
-def _grid_alongside(X, TX, P, TP, arc, total, is_open, order, start, x0, y0, cell, nx, ny, r, cos_max, eps, k,
-                    out):
-    """Compiled loop of :func:`_first_alongside` over a grid of P (``order`` sorted by cell, ``start``
-    the first of each cell x * ny + y); ties in distance keep the lower index of P."""
-    best_d = np.empty(k)
-    best_j = np.empty(k, np.int64)
-    r2 = r * r
+def _first_alongside_of(near, X, TX, P, TP, arc, total, is_open, cos_max, eps, out):
+    """Compiled test of :func:`_first_alongside`: out[i] = the first of near[i] (-1 pads) alongside X[i]."""
     for i in range(X.shape[0]):
-        px, py = X[i, 0], X[i, 1]
-        cx, cy = int(math.floor((px - x0) / cell)), int(math.floor((py - y0) / cell))
-        found = 0
-        for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
-            for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
-                g = gx * ny + gy
-                for q in range(start[g], start[g + 1]):
-                    j = order[q]
-                    d = (P[j, 0] - px) ** 2 + (P[j, 1] - py) ** 2
-                    if d > r2:
-                        continue
-                    # insert (d, j) into the sorted k best
-                    pos = found
-                    while pos > 0 and (best_d[pos - 1] > d or (best_d[pos - 1] == d and best_j[pos - 1] > j)):
-                        if pos < k:
-                            best_d[pos], best_j[pos] = best_d[pos - 1], best_j[pos - 1]
-                        pos -= 1
-                    if pos < k:
-                        best_d[pos], best_j[pos] = d, j
-                        if found < k:
-                            found += 1
-        for q in range(found):
-            j = best_j[q]
+        for q in range(near.shape[1]):
+            j = near[i, q]
+            if j < 0:
+                break
             if abs(TX[i, 0] * TP[j, 0] + TX[i, 1] * TP[j, 1]) < cos_max:
                 continue
-            along = arc[j] + (px - P[j, 0]) * TP[j, 0] + (py - P[j, 1]) * TP[j, 1]
+            along = arc[j] + (X[i, 0] - P[j, 0]) * TP[j, 0] + (X[i, 1] - P[j, 1]) * TP[j, 1]
             if is_open[j] and (along < -eps or along > total[j] + eps):
                 continue
             out[i] = j
@@ -1014,7 +991,7 @@ def _improve(A, B, perm, flip, pen, nbr, kicks, seed=0):
 # The ordering kernels: plain Python until _compiled() replaces each by its numba compilation
 # (cached on disk), so importing this module does not import numba.
 _KERNELS = ("_sxy", "_exy", "_d", "_cost", "_reverse", "_relocate", "_touch", "_try_item", "_local_search", "_next",
-            "_kicks", "_point_polyline_distance", "_grid_alongside")
+            "_kicks", "_point_polyline_distance", "_first_alongside_of")
 
 
 def _compiled():
