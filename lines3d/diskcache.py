@@ -145,6 +145,21 @@ class DiskCache:
             pass
         return data
 
+    def load(self, key, build):
+        """``build(arrays)`` of the entry stored under ``key``, or None: missing or unreadable, or
+        ``build`` raised ValueError, KeyError, TypeError or IndexError (the entry does not fit what
+        it is read for; it is deleted and counts as a miss, not a hit)."""
+        d = self.get(key)
+        if d is None:
+            return None
+        try:
+            return build(d)
+        except (ValueError, KeyError, TypeError, IndexError) as exc:
+            self.hits -= 1
+            self.misses += 1
+            self.reject(key, exc)
+            return None
+
     def reject(self, key, why=""):
         """Delete the entry ``key`` (unreadable, or its content did not fit its mesh)."""
         self.rejected += 1

@@ -243,8 +243,11 @@ class Mesh:
     ``dihedral_angles (e,)``.
     """
 
-    def __init__(self, vertices, faces, *, _copy=True):
-        self.vertices, self.faces = _validate(vertices, faces, copy=_copy)
+    def __init__(self, vertices, faces, *, _copy=True, _checked=False):
+        if _checked:  # arrays of a mesh that passed this validation before (a disk-cache entry)
+            self.vertices, self.faces = _frozen(vertices), _frozen(faces)
+        else:
+            self.vertices, self.faces = _validate(vertices, faces, copy=_copy)
         self._cache = {}
         self._disk_cache = None
 
@@ -276,17 +279,10 @@ class Mesh:
         if "digest" not in self._cache:
             self._cache["digest"] = cache.digest(self.vertices, self.faces)
         key = cache.key(kind, self._cache["digest"], **options)
-        d = cache.get(key)
-        if d is not None:
-            try:
-                if build is None:  # one float array of one value per edge
-                    return _frozen(_fits(d["angles"], (len(self.edges),), None, "angles")), None
-                return build(d), None
-            except (ValueError, KeyError, TypeError, IndexError) as exc:
-                cache.hits -= 1
-                cache.misses += 1
-                cache.reject(key, exc)
-        return None, (cache, key)
+        if build is None:  # one float array of one value per edge
+            build = lambda d: _frozen(_fits(d["angles"], (len(self.edges),), None, "angles"))  # noqa: E731
+        got = cache.load(key, build)
+        return (got, None) if got is not None else (None, (cache, key))
 
     def _stored(self, kind, compute, checks, **options):
         """Arrays (a dict) from the disk cache under ``kind`` and ``options`` when there, else
@@ -960,30 +956,21 @@ def _reader_versions():
 
 def _from_file_entry(store, key):
     """The (uncleaned) Mesh of a stored file entry, using ``store``, or None (a miss; a bad entry is deleted)."""
-    d = store.get(key)
-    if d is None:
-        return None
-    try:
+    def build(d):
         V, F = d["vertices"], d["faces"]
-        # these arrays passed Mesh's validation when they were stored, and the CRC says they are the
-        # same bytes: the shape and range checks are enough (no MeshError path, no copy)
-        mesh = Mesh.__new__(Mesh)
-        mesh.vertices = _frozen(_fits(V, (len(V), 3), None, "vertices"))
-        mesh.faces = _frozen(_fits(F, (len(F), 3), len(V), "faces"))
         if not len(F):
             raise ValueError("faces: none")
-        mesh._cache, mesh._disk_cache = {}, None
         digest = str(d["digest"])
         if not re.fullmatch(r"[0-9a-f]{40}", digest):
             raise ValueError("digest: not a digest")
-    except (ValueError, KeyError, TypeError, IndexError) as exc:
-        store.hits -= 1
-        store.misses += 1
-        store.reject(key, exc)
-        return None
-    mesh.use_cache(store)
-    mesh._cache["digest"] = digest  # the digest of these arrays, computed when the entry was stored
-    return mesh
+        # these arrays passed Mesh's validation when they were stored, and the CRC says they are the
+        # same bytes: the shape and range checks are enough (no MeshError path, no copy)
+        mesh = Mesh(_fits(V, (len(V), 3), None, "vertices"), _fits(F, (len(F), 3), len(V), "faces"), _checked=True)
+        mesh.use_cache(store)
+        mesh._cache["digest"] = digest  # the digest of these arrays, computed when the entry was stored
+        return mesh
+
+    return store.load(key, build)
 
 
 def _parse(path, ext, data) -> Mesh:
