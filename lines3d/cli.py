@@ -334,6 +334,7 @@ class _Progress:
     def done(self):
         if self.bar is not None:
             self.bar.update(self._pending)
+            self.bar.refresh()  # update() skips drawing within tqdm's mininterval: a fast last stage would not show
             self._pending = 0
 
     def skip_to(self, job):
