@@ -2,15 +2,16 @@
 
 A kernel module defines its kernels as plain Python functions and calls :func:`compile_kernels`
 on first use: each named global is replaced, in place, by its numba dispatcher (``cache=True``, so
-later processes load the machine code from disk; ``error_model="numpy"``, so ``x / 0`` gives inf or
-nan, never ZeroDivisionError). Calls between kernels go through the module globals, which keeps
-them cacheable. ``import lines3d`` therefore never imports numba.
+later processes load the machine code from disk, see :func:`_load_without_refresh`;
+``error_model="numpy"``, so ``x / 0`` gives inf or nan, never ZeroDivisionError). Calls between
+kernels go through the module globals, which keeps them cacheable. ``import lines3d`` therefore never
+imports numba. Modules with their own kernel registry (lines3d.curvature) use :func:`jit` directly.
 
 Kernels that use ``prange`` read it from their module's globals: define ``prange = range`` at module
 level (plain Python) and list the kernel under ``parallel``; ``prange`` is rebound to numba's. A
 parallel kernel is called from Python only; it runs serially when its first argument (the array it
-loops over, or the mesh's) has fewer than ``PARALLEL_MIN_SIZE`` elements, because waking the thread pool costs more than small meshes
-take (each iteration writes only its own outputs, so both give the same result).
+loops over, or the mesh's) has fewer than ``PARALLEL_MIN_SIZE`` elements, because waking the thread
+pool costs more than small meshes take (each iteration writes only its own outputs, so both give the same result).
 """
 from __future__ import annotations
 
@@ -51,19 +52,78 @@ def compile_kernels(namespace: dict, names, parallel=(), inline=()) -> dict:
     with _LOCK:
         if namespace.get("_COMPILED"):
             return namespace
-        try:
-            import numba
-        except ImportError:  # pragma: no cover - numba is a dependency, but say so clearly
-            raise ImportError("lines3d needs numba: pip install numba") from None
         if parallel:
-            namespace["prange"] = numba.prange
+            namespace["prange"] = _numba().prange
         for name in names:
-            opts = {"inline": "always"} if name in inline else {}
-            jit = numba.njit(cache=True, nogil=True, error_model="numpy", **opts)
+            func = namespace[name]
             if name in parallel:
-                par = numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)
-                namespace[name] = _BySize(par(namespace[name]), jit(_renamed(namespace[name], "_serial")))
+                namespace[name] = _BySize(jit(func, parallel=True), jit(_renamed(func, "_serial")))
             else:
-                namespace[name] = jit(namespace[name])
+                namespace[name] = jit(func, inline=name in inline)
         namespace["_COMPILED"] = True
     return namespace
+
+
+def _numba():
+    try:
+        import numba
+    except ImportError:  # pragma: no cover - numba is a dependency, but say so clearly
+        raise ImportError("lines3d needs numba: pip install numba") from None
+    return numba
+
+
+def jit(func, parallel=False, inline=False):
+    """numba's dispatcher of ``func`` with lines3d's options (cached, nogil, numpy error model)."""
+    opts = {"inline": "always"} if inline else {}
+    dispatcher = _numba().njit(cache=True, nogil=True, error_model="numpy", parallel=parallel, **opts)(func)
+    _load_without_refresh(dispatcher)
+    return dispatcher
+
+
+#: False: load cached kernels through numba's own path (the tests compare the two).
+QUICK_LOAD = True
+
+
+def _load_without_refresh(dispatcher):
+    """Make ``dispatcher`` load its cached machine code without refreshing numba's target first.
+
+    numba's ``Cache.load_overload`` calls ``target_context.refresh()`` before it reads a cache entry.
+    The first refresh in a process imports and installs every lowering registry: numba.np.arraymath
+    (which imports scipy.linalg to look for BLAS), numba.typed, the random generators and the rest.
+    That takes 0.35-0.6 s, a fifth of a cached 1M-face CLI run, and only compilation uses them. Loaded
+    code needs only numba's runtime (NRT, the allocator its arrays use) set up, so that is all this
+    loader does first. A signature that is not in the cache still compiles through numba's pipeline,
+    which refreshes the target itself. If numba's classes are not the ones this was written against,
+    the dispatcher is left as it is.
+    """
+    cls = _quick_cache_class()
+    if cls is not None and type(getattr(dispatcher, "_cache", None)) is cls.__base__:
+        dispatcher._cache.__class__ = cls
+
+
+_QUICK_CACHE = []
+
+
+def _quick_cache_class():
+    """numba's FunctionCache with a load_overload that skips the target refresh (None if numba differs)."""
+    if not _QUICK_CACHE:
+        try:
+            from numba.core.caching import FunctionCache
+            from numba.core.runtime import rtsys
+        except ImportError:  # pragma: no cover - another numba layout
+            _QUICK_CACHE.append(None)
+            return None
+        if not all(hasattr(FunctionCache, a) for a in ("_load_overload", "_guard_against_spurious_io_errors")):
+            _QUICK_CACHE.append(None)  # pragma: no cover
+            return None
+
+        class QuickLoadCache(FunctionCache):
+            def load_overload(self, sig, target_context):
+                if not QUICK_LOAD:
+                    return super().load_overload(sig, target_context)
+                rtsys.initialize(target_context)
+                with self._guard_against_spurious_io_errors():
+                    return self._load_overload(sig, target_context)
+
+        _QUICK_CACHE.append(QuickLoadCache)
+    return _QUICK_CACHE[0]

@@ -585,12 +585,11 @@ def _compile():
     global _COMPILED, prange
     with _COMPILE_LOCK:
         if not _COMPILED:
-            import numba
+            from . import _jit
 
-            prange = numba.prange
+            prange = _jit._numba().prange
             for name, parallel in _KERNELS:
-                jit = numba.njit(cache=True, parallel=parallel, nogil=True, error_model="numpy")
-                globals()[name] = jit(globals()[name])
+                globals()[name] = _jit.jit(globals()[name], parallel=parallel)
             _COMPILED = True
 
 
