@@ -308,35 +308,51 @@ def _gather(S: Strokes, pieces, closed, kind, hidden) -> Strokes:
 def _runs(S: Strokes, mask, extend=False, min_points=2) -> Strokes:
     """The pieces of ``S`` made of the maximal runs of True in the per-point ``mask``.
 
-    A loop with a False point is opened there first, so a run may cross its seam. With ``extend`` each
-    run also takes the neighbouring False point at either side (pieces then reach the cut exactly).
+    A stroke that is all True is kept whole (closed or not). A loop with a False point is opened there
+    first, so a run may cross its seam. With ``extend`` each run also takes the neighbouring False
+    point at either side (pieces then reach the cut exactly). Runs of fewer than ``min_points`` points
+    are dropped.
     """
     mask = np.asarray(mask, bool)
-    pieces, closed, kind, hidden = [], [], [], []
-    for i in range(len(S)):
-        a, b = int(S.offsets[i]), int(S.offsets[i + 1])
-        m = mask[a:b]
-        if m.all():
-            pieces.append(np.arange(a, b)), closed.append(S.closed[i]), kind.append(S.kind[i])
-            hidden.append(S.hidden[i])
-            continue
-        if not m.any():
-            continue
-        idx = np.arange(a, b)
-        if S.closed[i] and b - a > 2:
-            k = b - a - 1
-            f = int(np.flatnonzero(~m[:k])[0]) if (~m[:k]).any() else 0
-            loc = (f + np.arange(k + 1)) % k
-            idx, m = a + loc, m[loc]
-        start = np.flatnonzero(m & ~np.r_[False, m[:-1]])
-        stop = np.flatnonzero(m & ~np.r_[m[1:], False])  # inclusive
-        if extend:
-            start, stop = np.maximum(start - 1, 0), np.minimum(stop + 1, len(m) - 1)
-        for s, e in zip(start, stop):
-            if e - s + 1 >= min_points:
-                pieces.append(idx[s:e + 1]), closed.append(False), kind.append(S.kind[i])
-                hidden.append(S.hidden[i])
-    return _gather(S, pieces, closed, kind, hidden)
+    counts = S.counts
+    ntrue = np.bincount(S.stroke_ids(), mask, minlength=len(S)).astype(np.int64) if len(mask) else \
+        np.zeros(len(S), np.int64)
+    whole = (ntrue == counts) & (counts > 0)
+    take_s = np.flatnonzero(ntrue > 0)  # strokes with a run, in order
+    n = counts[take_s]
+    # each such stroke's points as a sequence: loops with a False point start at their first False point
+    first = S.offsets[take_s]
+    k = n - 1
+    rot = S.closed[take_s] & ~whole[take_s] & (n > 2)
+    seq_sid = np.repeat(np.arange(len(take_s)), n)
+    seq_start = np.cumsum(n) - n
+    r = np.arange(int(n.sum())) - seq_start[seq_sid]
+    idx = first[seq_sid] + r
+    if rot.any():
+        # the first False point among a loop's first k points (its last point repeats its first)
+        false_at = np.where(~mask[idx] & (r < k[seq_sid]) & rot[seq_sid], r, np.iinfo(np.int64).max)
+        f = np.minimum.reduceat(false_at, seq_start) if len(idx) else np.zeros(0, np.int64)
+        f = np.where(f == np.iinfo(np.int64).max, 0, f)
+        on = rot[seq_sid]
+        idx[on] = (first[seq_sid] + (f[seq_sid] + r) % np.maximum(k[seq_sid], 1))[on]
+    m = mask[idx]
+    same_prev = np.r_[False, seq_sid[1:] == seq_sid[:-1]]
+    same_next = np.r_[seq_sid[1:] == seq_sid[:-1], False]
+    start = np.flatnonzero(m & ~(np.r_[False, m[:-1]] & same_prev))
+    stop = np.flatnonzero(m & ~(np.r_[m[1:], False] & same_next))  # inclusive
+    run_seq = seq_sid[start]
+    if extend:
+        start = np.maximum(start - 1, seq_start[run_seq])
+        stop = np.minimum(stop + 1, seq_start[run_seq] + n[run_seq] - 1)
+    stroke = take_s[run_seq]
+    ok = whole[stroke] | (stop - start + 1 >= min_points)
+    start, stop, stroke = start[ok], stop[ok], stroke[ok]
+    length = stop - start + 1
+    pos = np.repeat(start - (np.cumsum(length) - length), length) + np.arange(int(length.sum()))
+    take = idx[pos]
+    offsets = np.concatenate([[0], np.cumsum(length)]).astype(np.int64)
+    return Strokes(S.points[take], offsets, {kk: v[take] for kk, v in S.attrs.items()}, S.closed[stroke] & whole[stroke],
+                   np.asarray(S.kind[stroke], object), np.asarray(S.hidden[stroke], bool), S.keep[take], S.size)
 
 
 def _densify(S: Strokes, step) -> Strokes:
@@ -433,42 +449,70 @@ def dedupe(S: Strokes, tolerance=1.0, priority=PRIORITY, max_angle=30.0):
     if tol == 0 or len(S) == 0:
         return S, removed
     ranked = _ranked_kinds(S.kinds, priority)
+    h = tol / 4
     out = {}
     for flag in (False, True):
-        higher = None
-        for kind in ranked:
-            sel = (S.kind == kind) & (S.hidden == flag)
-            if not sel.any():
+        present = [k for k in ranked if ((S.kind == k) & (S.hidden == flag)).any()]
+        higher = None  # _Samples of the strokes kept so far, densified to h
+        for n, kind in enumerate(present):
+            low = S.select((S.kind == kind) & (S.hidden == flag))
+            last = n + 1 == len(present)
+            if higher is None:
+                out[(flag, kind)] = low
+                if not last:
+                    higher = _Samples.of(_densify(low, h))
                 continue
-            low = S.select(sel)
-            if higher is not None and len(higher):
-                low, gone = _remove_coincident(low, higher, tol, cos_max)
-                for k, v in gone.items():
-                    removed.setdefault(kind, {})
-                    removed[kind][k] = removed[kind].get(k, 0.0) + v
+            L = _Samples.of(_densify(low, h))
+            low, gone, kept = _remove_coincident(low, L, higher, tol, cos_max)
+            for k, v in gone.items():
+                removed.setdefault(kind, {})
+                removed[kind][k] = removed[kind].get(k, 0.0) + v
             out[(flag, kind)] = low
-            higher = low if higher is None else Strokes.concatenate([higher, low])
+            if not last:
+                higher = _Samples.concatenate([higher, kept])
     parts = [out[k] for k in dict.fromkeys(zip(S.hidden.tolist(), S.kind.tolist())) if k in out]
     return Strokes.concatenate(parts, size=S.size), removed
 
 
-def _remove_coincident(low: Strokes, high: Strokes, tol, cos_max):
-    h = tol / 4
-    H = _densify(high, h)
-    TH = _tangents(H)
+class _Samples:
+    """Densified strokes with the per-point unit tangents and per-stroke lengths that dedupe compares
+    against: ``strokes`` (Strokes), ``tangents`` (N, 2), ``lengths`` (P,). Each is computed per
+    stroke, so the samples of a concatenation are the concatenation of the samples."""
+
+    def __init__(self, strokes, tangents, lengths):
+        self.strokes, self.tangents, self.lengths = strokes, tangents, lengths
+
+    @classmethod
+    def of(cls, D: Strokes):
+        return cls(D, _tangents(D), D.lengths())
+
+    def select(self, mask):
+        D = self.strokes
+        return _Samples(D.select(mask), self.tangents[np.repeat(mask, D.counts)], self.lengths[mask])
+
+    @staticmethod
+    def concatenate(parts):
+        return _Samples(Strokes.concatenate([p.strokes for p in parts]), np.concatenate([p.tangents for p in parts]),
+                        np.concatenate([p.lengths for p in parts]))
+
+
+def _remove_coincident(low: Strokes, L: _Samples, high: _Samples, tol, cos_max):
+    """Cut from ``low`` (whose samples are ``L``) its parts that ``high`` draws.
+
+    Returns (low after the cut, {higher kind: px removed}, the samples of low after the cut)."""
+    H = high.strokes
     # arc length of each higher sample along its stroke, and its stroke's length (open strokes only)
     hid = H.stroke_ids()
     arc = arc_length(H)
-    total = H.lengths()[hid]
+    total = high.lengths[hid]
     is_open = ~H.closed[hid]
     hkind = H.kind[hid]
 
-    L = _densify(low, h)
-    X, TX = L.points, _tangents(L)
-    first = _first_alongside(X, TX, H.points, TH, arc, total, is_open, tol, cos_max)
+    X, TX = L.strokes.points, L.tangents
+    first = _first_alongside(X, TX, H.points, high.tangents, arc, total, is_open, tol, cos_max)
     coin = first >= 0
     # ignore coincident runs shorter than tol (a shallow crossing, a touch)
-    sid = L.stroke_ids()
+    sid = L.strokes.stroke_ids()
     n = len(X)
     if coin.any():
         seg = np.r_[0.0, np.linalg.norm(np.diff(X, axis=0), axis=1)]
@@ -491,10 +535,11 @@ def _remove_coincident(low: Strokes, high: Strokes, tol, cos_max):
             gone[str(kk)] = float(seg[both & (who[:-1] == kk)].sum())
     touched = np.bincount(sid[coin], minlength=len(low)) > 0 if coin.any() else np.zeros(len(low), bool)
     if not touched.any():
-        return low, gone
-    cut = _runs(L.select(touched), ~coin[np.repeat(touched, L.counts)], extend=True)
+        return low, gone, L
+    cut = _runs(L.strokes.select(touched), ~coin[np.repeat(touched, L.strokes.counts)], extend=True)
     cut = cut.select(cut.lengths() >= tol)  # slivers left at the ends of a coincidence
-    return Strokes.concatenate([low.select(~touched), cut], size=low.size), gone
+    kept = _Samples.concatenate([L.select(~touched), _Samples.of(_densify(cut, tol / 4))])
+    return Strokes.concatenate([low.select(~touched), cut], size=low.size), gone, kept
 
 
 # --- 2. merge --------------------------------------------------------------------------------------------

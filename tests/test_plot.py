@@ -403,3 +403,64 @@ def test_a_stroke_that_doubles_back_is_drawn_once():
     assert same_strokes(trim_reversals(corner, 1.0), corner)
     loop = Strokes.from_list([circle((0, 0), 5)], closed=True)
     assert same_strokes(trim_reversals(loop, 1.0), loop)
+
+
+def _runs_by_stroke(S, mask, extend, min_points):
+    """Reference for plot._runs, one stroke at a time: (index array, closed) per piece."""
+    out = []
+    for i in range(len(S)):
+        a, b = int(S.offsets[i]), int(S.offsets[i + 1])
+        m = mask[a:b]
+        if m.all() and b > a:
+            out.append((np.arange(a, b), bool(S.closed[i])))
+            continue
+        if not m.any():
+            continue
+        idx = np.arange(a, b)
+        if S.closed[i] and b - a > 2:
+            k = b - a - 1
+            f = int(np.flatnonzero(~m[:k])[0]) if (~m[:k]).any() else 0
+            loc = (f + np.arange(k + 1)) % k
+            idx, m = a + loc, m[loc]
+        j = 0
+        while j < len(m):
+            if not m[j]:
+                j += 1
+                continue
+            e = j
+            while e + 1 < len(m) and m[e + 1]:
+                e += 1
+            s, t = (max(j - 1, 0), min(e + 1, len(m) - 1)) if extend else (j, e)
+            if t - s + 1 >= min_points:
+                out.append((idx[s:t + 1], False))
+            j = e + 1
+    return out
+
+
+@pytest.mark.parametrize("extend", [False, True])
+@pytest.mark.parametrize("min_points", [1, 2, 3])
+def test_runs_match_a_stroke_by_stroke_reference(extend, min_points):
+    from lines3d.plot import _runs
+
+    rng = np.random.default_rng(7 + min_points + 10 * extend)
+    counts = rng.integers(0, 9, 300)
+    offsets = np.r_[0, np.cumsum(counts)]
+    closed = rng.random(300) < 0.4
+    pts = rng.random((offsets[-1], 2)) * 100
+    for i in np.flatnonzero(closed & (counts > 1)):  # a loop's last point repeats its first
+        pts[offsets[i + 1] - 1] = pts[offsets[i]]
+    S = Strokes(pts, offsets, {"strength": rng.random(offsets[-1])}, closed, np.array(["ridges"] * 300, object),
+                np.zeros(300, bool), rng.random(offsets[-1]) < 0.5, (100, 100))
+    mask = rng.random(offsets[-1]) < 0.7
+    mask[offsets[5]:offsets[40]] = True  # whole strokes too
+    R = _runs(S, mask, extend=extend, min_points=min_points)
+    want = _runs_by_stroke(S, mask, extend, min_points)
+    assert len(R) == len(want) > 50
+    for p, (idx, was_closed) in enumerate(want):
+        a, b = R.offsets[p], R.offsets[p + 1]
+        np.testing.assert_array_equal(R.points[a:b], pts[idx])
+        np.testing.assert_array_equal(R.attrs["strength"][a:b], S.attrs["strength"][idx])
+        keep = S.keep[idx]
+        keep[[0, -1]] = True  # piece ends are kept
+        np.testing.assert_array_equal(R.keep[a:b], keep)
+        assert R.closed[p] == was_closed
