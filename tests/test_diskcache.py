@@ -30,6 +30,25 @@ def cached_mesh(V, F, cache):
     return mesh
 
 
+@pytest.mark.parametrize("shape", ["cube", "unused vertex"])
+def test_a_surface_that_splits_or_drops_vertices_round_trips(shape, tmp_path):
+    """Creases split the smooth surface (cube); an unused vertex renumbers it: both come back whole."""
+    V, F = meshes.cube() if shape == "cube" else meshes.torus(nu=24, nv=12)
+    if shape == "unused vertex":
+        V = np.vstack([V, [[9.0, 9.0, 9.0]]])
+    cache = DiskCache(tmp_path)
+    first = cached_mesh(V, F, cache).smooth_surface(45.0)
+    hits = cache.hits
+    again = cached_mesh(V, F, cache).smooth_surface(45.0)
+    assert cache.hits > hits
+    if shape == "cube":
+        assert len(first.parent) > len(V)  # crease vertices split into one smooth vertex per side
+    else:
+        assert len(first.parent) == len(V) - 1  # the unused vertex has no smooth vertex
+    for name in ("faces", "parent", "vertices", "normals", "edges", "face_edges", "edge_face_count"):
+        assert np.array_equal(getattr(again, name), getattr(first, name)), name
+
+
 def test_second_mesh_loads_instead_of_computing(torus, tmp_path):
     cache = DiskCache(tmp_path)
     first = cached_mesh(*torus, cache).curvature(45.0, 2.0)
