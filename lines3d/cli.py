@@ -406,6 +406,20 @@ def _verbose():
     log.setLevel(logging.INFO)
 
 
+def run():
+    """The ``lines3d`` command: :func:`main`, then exit at once, as the C tools do.
+
+    The interpreter's teardown (freeing every array and module, and numba's compiled code) took
+    0.2 s of a 3 s cached drawing of a 1M-face mesh. Nothing is left to finish by then: outputs are
+    written and closed, child processes reaped; the standard streams and logging are flushed here.
+    """
+    code = main()
+    logging.shutdown()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0 if code is None else code)
+
+
 def main(argv=None):
     import numpy as np
 
