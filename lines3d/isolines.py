@@ -132,16 +132,15 @@ def zero_crossings(vertices, faces, face_edges, f, g=None, attrs=None, face_mask
     return Segments(pts[keep], keys[keep], idx[keep], {a: vals[keep, :, c] for c, a in enumerate(names)})
 
 
-def edge_segments(vertices, edges, mask, attrs=None):
-    """Segments along the mesh edges selected by ``mask``, keyed by vertex id.
+def edge_segments(vertices, edges, ids, attrs=None):
+    """Segments along mesh edges, keyed by vertex id.
 
-    vertices : (n, 3) float; edges : (e, 2) int; mask : (e,) bool;
-    attrs : dict of (e,) float, constant along each edge.
+    vertices : (n, 3) float; edges : (k, 2) int, their vertices; ids : (k,) int, their edge ids;
+    attrs : dict of (k,) float, constant along each edge.
     """
-    idx = np.flatnonzero(mask)
-    e = edges[idx]
-    return Segments(vertices[e], e.astype(np.int64), idx.astype(np.int64),
-                    {n: np.repeat(np.asarray(v)[idx, None], 2, axis=1) for n, v in (attrs or {}).items()})
+    e = np.asarray(edges, np.int64).reshape(-1, 2)
+    return Segments(vertices[e], e, np.asarray(ids, np.int64),
+                    {n: np.repeat(np.asarray(v)[:, None], 2, axis=1) for n, v in (attrs or {}).items()})
 
 
 def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, attrs=None, face_mask=None, flat=0.0):

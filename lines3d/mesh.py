@@ -155,6 +155,62 @@ def _fits(a, shape, bound, name, low=0, index=(np.int64,)):
     return a
 
 
+def edge_networks(vertices, edges, mean_edge_length):
+    """The connected networks of ``edges`` (k, 2) (joined at shared vertices): ``(length, count,
+    closed)``, each (k,) and given for each edge's network: its total length in ``mean_edge_length``
+    units, its number of edges, and whether it has no free end (no vertex with a single network edge)."""
+    k, n = len(edges), len(vertices)
+    if not k:
+        return np.zeros(0), np.zeros(0, np.int64), np.zeros(0, bool)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    _, label = connected_components(coo_matrix((np.ones(k), (edges[:, 0], edges[:, 1])), shape=(n, n)),
+                                    directed=False)
+    net = label[edges[:, 0]]
+    free = np.bincount(label[np.bincount(edges.ravel(), minlength=n) == 1], minlength=n)
+    edge_length = np.linalg.norm(vertices[edges[:, 0]] - vertices[edges[:, 1]], axis=1)
+    length = np.bincount(net, edge_length, minlength=n)[net] / mean_edge_length
+    return length, np.bincount(net, minlength=n)[net], free[net] == 0
+
+
+class FeatureEdges:
+    """A mesh's crease and boundary edges at one crease angle (:meth:`Mesh.feature_edges`).
+
+    crease : (k,) int             edges whose dihedral deviation exceeds the angle, ascending
+    crease_vertices : (k, 2) int  their vertices
+    crease_faces : (k, 2) int     their first two faces (-1 where absent)
+    boundary : (b,) int           edges with one face, ascending
+    boundary_vertices : (b, 2)    their vertices
+    n_edges : int                 edges of the mesh
+    mean_edge_length : float      of the mesh
+    """
+
+    def __init__(self, crease, crease_vertices, crease_faces, boundary, boundary_vertices, n_edges,
+                 mean_edge_length):
+        self.crease, self.crease_vertices, self.crease_faces = (_frozen(x) for x in
+                                                                (crease, crease_vertices, crease_faces))
+        self.boundary, self.boundary_vertices = _frozen(boundary), _frozen(boundary_vertices)
+        self.n_edges, self.mean_edge_length = int(n_edges), float(mean_edge_length)
+
+    def arrays(self):
+        """The fields as a dict of arrays (for the disk cache)."""
+        names = ("crease", "crease_vertices", "crease_faces", "boundary", "boundary_vertices")
+        return dict({k: getattr(self, k) for k in names}, n_edges=np.int64(self.n_edges),
+                    mean_edge_length=np.float64(self.mean_edge_length))
+
+    @classmethod
+    def from_arrays(cls, mesh, d):
+        """From :meth:`arrays`; ValueError when they do not fit ``mesh``."""
+        e, n, m = int(d["n_edges"]), len(mesh.vertices), len(mesh.faces)
+        k, b = len(d["crease"]), len(d["boundary"])
+        return cls(_fits(d["crease"], (k,), e, "crease"),
+                   _fits(d["crease_vertices"], (k, 2), n, "crease_vertices"),
+                   _fits(d["crease_faces"], (k, 2), m, "crease_faces", low=-1),
+                   _fits(d["boundary"], (b,), e, "boundary"),
+                   _fits(d["boundary_vertices"], (b, 2), n, "boundary_vertices"), e, float(d["mean_edge_length"]))
+
+
 class Curvature:
     """Principal curvatures, directions and the derivative tensor on a SmoothSurface.
 
@@ -434,28 +490,31 @@ class Mesh:
         lengths, the number of edges, and whether the network has no free end (no vertex
         with a single network edge).
         """
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-
         idx = np.flatnonzero(mask)
         length, count, closed = np.zeros(len(mask)), np.zeros(len(mask), np.int64), np.zeros(len(mask), bool)
-        if not len(idx):
-            return length, count, closed
-        e = self.edges[idx]
-        n = len(self.vertices)
-        _, label = connected_components(coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)),
-                                        directed=False)
-        net = label[e[:, 0]]
-        free = np.bincount(label[np.bincount(e.ravel(), minlength=n) == 1], minlength=n)
-        edge_length = np.linalg.norm(self.vertices[e[:, 0]] - self.vertices[e[:, 1]], axis=1)
-        length[idx] = np.bincount(net, edge_length, minlength=n)[net] / self.mean_edge_length
-        count[idx] = np.bincount(net, minlength=n)[net]
-        closed[idx] = free[net] == 0
+        length[idx], count[idx], closed[idx] = edge_networks(self.vertices, self.edges[idx], self.mean_edge_length)
         return length, count, closed
 
     def boundary_edges(self):
         """(e,) bool: edges with exactly one face."""
         return self.edge_face_count == 1
+
+    def feature_edges(self, crease_angle):
+        """The crease and boundary edges at ``crease_angle`` degrees (cached, on disk too), so that
+        drawing them and the contours along creases does not need the whole edge topology."""
+        key = ("feature_edges", float(crease_angle))
+        if key not in self._cache:
+            got, store = self._from_disk("feature_edges", lambda d: FeatureEdges.from_arrays(self, d),
+                                         crease_angle=key[1])
+            if got is None:
+                crease = np.flatnonzero(self.crease_edges(crease_angle))
+                boundary = np.flatnonzero(self.boundary_edges())
+                got = FeatureEdges(crease, self.edges[crease], self.edge_faces[crease], boundary,
+                                   self.edges[boundary], len(self.edges), self.mean_edge_length)
+                if store:
+                    store[0].put(store[1], got.arrays())
+            self._cache[key] = got
+        return self._cache[key]
 
     def curvature(self, crease_angle, smoothing):
         """Curvature of the smooth surface, computed once per (crease_angle, smoothing) and cached.

@@ -302,7 +302,34 @@ def test_cli_uses_the_cache_unless_told_not_to(tmp_path):
     plain = draw("--no-cache")
     assert entries(tmp_path / "default") == []
     assert draw() == plain
-    # the parsed file, repair, edges, dihedral angles, smooth surface, curvature
-    assert len(entries(tmp_path / "default")) == 6
+    # the parsed file, repair, edges, dihedral angles, smooth surface, curvature, feature edges
+    assert len(entries(tmp_path / "default")) == 7
     assert draw() == plain  # from the cache: the same bytes
-    assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 6
+    assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 7
+
+
+def test_edge_lines_from_the_cache_need_no_edge_topology(tmp_path):
+    """Creases, boundaries and the contours along creases come from the small feature-edge entry:
+    a cached mesh draws them without reading its edge topology, and draws the same."""
+    V, F = meshes.prism(n=6, nz=5, capped=False)  # 60-degree creases along its 6 sides, two boundary loops
+    cache = DiskCache(tmp_path)
+    kinds = ["contours", "creases", "boundaries"]
+    first = cached_mesh(V, F, cache)
+    cam = lines3d.Camera.fit(first, direction=(0.3, 0.5, 1))
+    fe = first.feature_edges(45.0)
+    np.testing.assert_array_equal(fe.crease, np.flatnonzero(first.crease_edges(45.0)))
+    np.testing.assert_array_equal(fe.boundary, np.flatnonzero(first.boundary_edges()))
+    np.testing.assert_array_equal(fe.crease_vertices, first.edges[fe.crease])
+    np.testing.assert_array_equal(fe.crease_faces, first.edge_faces[fe.crease])
+    assert len(fe.crease) == 6 * 4 and len(fe.boundary) == 12 and fe.mean_edge_length == first.mean_edge_length
+    d = lines3d.extract(first, cam, lines=kinds, crease_min_length=1.0)  # each side's crease is 4 edges long
+    assert all(len(d.lines(k).points) > 20 for k in kinds)
+    svg = d.svg()
+    second = cached_mesh(V, F, cache)
+    assert lines3d.extract(second, cam, lines=kinds, crease_min_length=1.0).svg() == svg
+    assert "_topology" not in second.__dict__ and "dihedral_angles" not in second.__dict__
+    # an entry that does not fit the mesh is a miss, deleted, and computed again
+    key = DiskCache.key("feature_edges", DiskCache.digest(V, F), crease_angle=45.0)
+    np.savez(cache.path(key), __key__=np.array(key), **dict(fe.arrays(), crease_vertices=fe.crease_vertices + len(V)))
+    third = cached_mesh(V, F, cache)
+    assert lines3d.extract(third, cam, lines=kinds, crease_min_length=1.0).svg() == svg and cache.rejected == 1

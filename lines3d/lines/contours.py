@@ -18,11 +18,11 @@ def contours(fields):
     smooth = zero_crossings(s.vertices, s.faces, s.face_edges, fields.ndotv, g=fields.kr_sin2)
     smooth.attrs["strength"] = np.ones((len(smooth), 2))
     m = fields.mesh
-    crease = np.flatnonzero(m.crease_edges(fields.options["crease_angle"]) & (m.edge_faces[:, 1] >= 0))
-    f1, f2 = m.edge_faces[crease, 0], m.edge_faces[crease, 1]
-    sil = np.zeros(len(m.edges), bool)
-    sil[crease] = np.sign(fields.facing(f1)) != np.sign(fields.facing(f2))
-    edges = edge_segments(m.vertices, m.edges, sil, {"strength": np.ones(len(sil))})
+    fe = m.feature_edges(fields.options["crease_angle"])
+    f1, f2 = fe.crease_faces[:, 0], fe.crease_faces[:, 1]
+    two = np.flatnonzero(f2 >= 0)
+    sil = two[np.sign(fields.facing(f1[two])) != np.sign(fields.facing(f2[two]))]
+    edges = edge_segments(m.vertices, fe.crease_vertices[sil], fe.crease[sil], {"strength": np.ones(len(sil))})
     # a crease contour meets the smooth contour at a crease vertex, which the two key spaces
     # do not share; that junction is left as two polyline ends.
     return Segments.concatenate([smooth, edges], key_offsets=[0, len(s.edges)])

@@ -2,6 +2,7 @@
 import numpy as np
 
 from ..isolines import edge_segments
+from ..mesh import edge_networks
 
 
 def creases(fields):
@@ -16,15 +17,17 @@ def creases(fields):
     creases are one network).
     """
     m = fields.mesh
-    mask = m.crease_edges(fields.options["crease_angle"])
+    fe = m.feature_edges(fields.options["crease_angle"])
+    keep = np.ones(len(fe.crease), bool)
     if fields.options["crease_min_length"] > 0:
-        length, count, closed = m.edge_networks(mask)
-        mask &= (length >= fields.options["crease_min_length"]) | (closed & (count > 3))
-    return edge_segments(m.vertices, m.edges, mask, {"strength": np.ones(len(mask))})
+        length, count, closed = edge_networks(m.vertices, fe.crease_vertices, fe.mean_edge_length)
+        keep = (length >= fields.options["crease_min_length"]) | (closed & (count > 3))
+    return edge_segments(m.vertices, fe.crease_vertices[keep], fe.crease[keep],
+                         {"strength": np.ones(int(keep.sum()))})
 
 
 def boundaries(fields):
     """Edges with exactly one incident face (strength 1)."""
     m = fields.mesh
-    mask = m.boundary_edges()
-    return edge_segments(m.vertices, m.edges, mask, {"strength": np.ones(len(mask))})
+    fe = m.feature_edges(fields.options["crease_angle"])
+    return edge_segments(m.vertices, fe.boundary_vertices, fe.boundary, {"strength": np.ones(len(fe.boundary))})
