@@ -70,6 +70,18 @@ def _fmt(x, digits=2):
     return "0" if s in ("-0", "", "-") else s
 
 
+#: The decimals of a number of hundredths, as _fmt writes them: "", ".01" .. ".99" without trailing zeros.
+_HUNDREDTHS = [""] + [f".{i:02d}".rstrip("0") for i in range(1, 100)]
+
+
+def _fmt_hundredths(x):
+    """[_fmt(v) for v in x] for a float array (the same strings, without a format call per number)."""
+    h = np.rint(np.asarray(x, np.float64) * 100).astype(np.int64)
+    a = np.abs(h)
+    return [("-" if n else "") + str(i) + _HUNDREDTHS[f]
+            for n, i, f in zip((h < 0).tolist(), (a // 100).tolist(), (a % 100).tolist())]
+
+
 def to_px(value, name="length"):
     """A length in px: a number (px) or a str with a unit, ``"0.3mm"``, ``"2px"``, ``"0.1in"``, ``"1cm"``."""
     if isinstance(value, bool):
@@ -828,8 +840,8 @@ def _poly(doc, pts, closed):
 
 
 def _with_points(el, pts):
-    xy = np.round(pts, 2) + 0.0  # + 0.0 turns -0.0 into 0.0
-    el.points = [(_fmt(x), _fmt(y)) for x, y in xy]
+    xy = _fmt_hundredths(np.asarray(pts, np.float64).reshape(-1))
+    el.points = list(zip(xy[0::2], xy[1::2]))
     return el
 
 

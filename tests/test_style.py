@@ -302,3 +302,12 @@ def test_bunny_plotter_a4(tmp_path):
     xy = all_points(root)
     assert xy.min() >= 10 * MM and (xy.max(0) <= [793.7 - 10 * MM, 1122.5 - 10 * MM]).all()
     assert text == plot_svg(d, "plotter", "A4", {"title": "Stanford bunny"})
+
+
+def test_point_coordinates_are_rounded_to_hundredths_then_written_as_numbers_are():
+    from lines3d.style import _fmt, _fmt_hundredths
+
+    rng = np.random.default_rng(3)
+    x = np.concatenate([rng.uniform(-2000, 2000, 5000), np.round(rng.uniform(-50, 50, 500), 1),
+                        [0.0, -0.0, -0.004, 0.004, 0.005, -0.005, 0.015, 1.005, 2.675, 99.995, -99.995, 1e6 + 0.25]])
+    assert _fmt_hundredths(x) == [_fmt(np.round(v, 2) + 0.0) for v in x]  # + 0.0: no "-0"
