@@ -744,8 +744,11 @@ def _orient(mesh):
     a, b = f1[two], f2[two]
     root, flips = np.empty(m, np.int64), np.empty(m, bool)
     k["_orient_faces"](a, b, odd[two], m, root, flips)
-    roots, label = np.unique(root, return_inverse=True)
-    ncomp = len(roots)
+    # components numbered in the order of their roots (as np.unique would, without its sort): each
+    # face's root is a face whose own root is itself
+    is_root = root == np.arange(m)
+    label = (np.cumsum(is_root) - 1)[root]
+    ncomp = int(is_root.sum())
     # closed components: all their edges have two faces
     count_at = mesh.edge_face_count[mesh.face_edges]  # (m, 3)
     open_comp = np.zeros(ncomp, bool)
