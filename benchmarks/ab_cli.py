@@ -34,7 +34,8 @@ def checkout(rev):
 
 
 def run(tree, mesh, extra):
-    env = dict(os.environ, PYTHONPATH=tree)
+    env = dict(os.environ, PYTHONPATH=tree, PYTHONPYCACHEPREFIX=os.path.join(WORK, "pycache"))
+    env.pop("PYTHONDONTWRITEBYTECODE", None)  # users have a bytecode cache (see bench.py's user_env)
     t = time.perf_counter()
     p = subprocess.Popen([sys.executable, "-m", "lines3d", "draw", mesh, "-o", os.path.join(WORK, "ab.svg"),
                           "--lines", KINDS, *extra], env=env, cwd=WORK, stdout=subprocess.DEVNULL,

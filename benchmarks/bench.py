@@ -116,8 +116,18 @@ def mesh_path(name):
     return MESHES / MESH_FILES[name]
 
 
-def child_env(args, numba_cache_dir=None):
+def user_env():
+    """The environment with Python's bytecode cache on, as a user's is: these machines set
+    PYTHONDONTWRITEBYTECODE, which makes every run compile lines3d's sources again (about 0.1 s; a pip
+    install writes the .pyc files). The cache goes to a folder of its own, not the checkout."""
     env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    env["PYTHONPYCACHEPREFIX"] = str(CACHE / "pycache")
+    return env
+
+
+def child_env(args, numba_cache_dir=None):
+    env = user_env()
     if args.threads:
         env["NUMBA_NUM_THREADS"] = str(args.threads)
         env["OMP_NUM_THREADS"] = str(args.threads)
