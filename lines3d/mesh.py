@@ -95,17 +95,11 @@ class SmoothSurface:
                 c2 = 3 * f2[on] + np.argmax(F[f2[on]] == v[on, None], axis=1)
                 a.append(c1)
                 b.append(c2)
-            from scipy.sparse import coo_matrix
-            from scipy.sparse.csgraph import connected_components
-
             local = np.full(3 * m, -1, np.int64)
             local[special_corners] = np.arange(len(special_corners))
             a, b = local[np.concatenate(a)], local[np.concatenate(b)]
-            k = len(special_corners)
             # corners of one vertex only link to each other, so no component mixes vertices
-            _, label = connected_components(coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(k, k)),
-                                            directed=False)
-            sid[special_corners] = n_plain + np.unique(label, return_inverse=True)[1].reshape(-1)
+            sid[special_corners] = n_plain + _component_labels(a, b, len(special_corners))
         self.faces = _frozen(sid.reshape(m, 3))
         ns = int(sid.max()) + 1
         parent = np.empty(ns, np.int64)
@@ -155,6 +149,16 @@ def _fits(a, shape, bound, name, low=0, index=(np.int64,)):
     return a
 
 
+def _component_labels(a, b, k):
+    """(k,) component of each of k nodes linked by the edges (a[i], b[i]), numbered 0, 1, ... in the
+    order of their lowest nodes (as scipy's connected_components numbers them)."""
+    from .meshkernels import compiled
+
+    root = np.empty(k, np.int64)
+    compiled()["_components"](np.ascontiguousarray(a, np.int64), np.ascontiguousarray(b, np.int64), root)
+    return (np.cumsum(root == np.arange(k)) - 1)[root]
+
+
 def edge_networks(vertices, edges, mean_edge_length):
     """The connected networks of ``edges`` (k, 2) (joined at shared vertices): ``(length, count,
     closed)``, each (k,) and given for each edge's network: its total length in ``mean_edge_length``
@@ -162,11 +166,11 @@ def edge_networks(vertices, edges, mean_edge_length):
     k, n = len(edges), len(vertices)
     if not k:
         return np.zeros(0), np.zeros(0, np.int64), np.zeros(0, bool)
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
+    from .meshkernels import compiled
 
-    _, label = connected_components(coo_matrix((np.ones(k), (edges[:, 0], edges[:, 1])), shape=(n, n)),
-                                    directed=False)
+    label = np.empty(n, np.int64)
+    compiled()["_components"](np.ascontiguousarray(edges[:, 0], np.int64),
+                              np.ascontiguousarray(edges[:, 1], np.int64), label)
     net = label[edges[:, 0]]
     free = np.bincount(label[np.bincount(edges.ravel(), minlength=n) == 1], minlength=n)
     edge_length = np.linalg.norm(vertices[edges[:, 0]] - vertices[edges[:, 1]], axis=1)
@@ -180,23 +184,39 @@ class FeatureEdges:
     crease : (k,) int             edges whose dihedral deviation exceeds the angle, ascending
     crease_vertices : (k, 2) int  their vertices
     crease_faces : (k, 2) int     their first two faces (-1 where absent)
+    network_length, network_count, network_closed : (k,)
+                                  the crease network (crease edges joined at shared vertices) of
+                                  each: its length in mean edge lengths, its number of edges, whether
+                                  it has no free end (:func:`edge_networks`)
     boundary : (b,) int           edges with one face, ascending
     boundary_vertices : (b, 2)    their vertices
     n_edges : int                 edges of the mesh
     mean_edge_length : float      of the mesh
     """
 
-    def __init__(self, crease, crease_vertices, crease_faces, boundary, boundary_vertices, n_edges,
-                 mean_edge_length):
-        self.crease, self.crease_vertices, self.crease_faces = (_frozen(x) for x in
-                                                                (crease, crease_vertices, crease_faces))
-        self.boundary, self.boundary_vertices = _frozen(boundary), _frozen(boundary_vertices)
+    _NAMES = ("crease", "crease_vertices", "crease_faces", "network_length", "network_count", "network_closed",
+              "boundary", "boundary_vertices")
+
+    def __init__(self, crease, crease_vertices, crease_faces, network_length, network_count, network_closed,
+                 boundary, boundary_vertices, n_edges, mean_edge_length):
+        for name, a in zip(self._NAMES, (crease, crease_vertices, crease_faces, network_length, network_count,
+                                         network_closed, boundary, boundary_vertices)):
+            setattr(self, name, _frozen(a))
         self.n_edges, self.mean_edge_length = int(n_edges), float(mean_edge_length)
+
+    @classmethod
+    def of(cls, mesh, crease_angle):
+        """Computed from ``mesh``'s edge topology and dihedral angles."""
+        crease = np.flatnonzero(mesh.crease_edges(crease_angle))
+        boundary = np.flatnonzero(mesh.boundary_edges())
+        pairs = mesh.edges[crease]
+        networks = edge_networks(mesh.vertices, pairs, mesh.mean_edge_length)
+        return cls(crease, pairs, mesh.edge_faces[crease], *networks, boundary, mesh.edges[boundary],
+                   len(mesh.edges), mesh.mean_edge_length)
 
     def arrays(self):
         """The fields as a dict of arrays (for the disk cache)."""
-        names = ("crease", "crease_vertices", "crease_faces", "boundary", "boundary_vertices")
-        return dict({k: getattr(self, k) for k in names}, n_edges=np.int64(self.n_edges),
+        return dict({k: getattr(self, k) for k in self._NAMES}, n_edges=np.int64(self.n_edges),
                     mean_edge_length=np.float64(self.mean_edge_length))
 
     @classmethod
@@ -204,9 +224,14 @@ class FeatureEdges:
         """From :meth:`arrays`; ValueError when they do not fit ``mesh``."""
         e, n, m = int(d["n_edges"]), len(mesh.vertices), len(mesh.faces)
         k, b = len(d["crease"]), len(d["boundary"])
+        closed = np.asarray(d["network_closed"])
+        if closed.shape != (k,) or closed.dtype != bool:
+            raise ValueError("network_closed: not (k,) bool")
         return cls(_fits(d["crease"], (k,), e, "crease"),
                    _fits(d["crease_vertices"], (k, 2), n, "crease_vertices"),
                    _fits(d["crease_faces"], (k, 2), m, "crease_faces", low=-1),
+                   _fits(d["network_length"], (k,), None, "network_length"),
+                   _fits(d["network_count"], (k,), k + 1, "network_count", low=1 if k else 0), closed,
                    _fits(d["boundary"], (b,), e, "boundary"),
                    _fits(d["boundary_vertices"], (b, 2), n, "boundary_vertices"), e, float(d["mean_edge_length"]))
 
@@ -507,10 +532,7 @@ class Mesh:
             got, store = self._from_disk("feature_edges", lambda d: FeatureEdges.from_arrays(self, d),
                                          crease_angle=key[1])
             if got is None:
-                crease = np.flatnonzero(self.crease_edges(crease_angle))
-                boundary = np.flatnonzero(self.boundary_edges())
-                got = FeatureEdges(crease, self.edges[crease], self.edge_faces[crease], boundary,
-                                   self.edges[boundary], len(self.edges), self.mean_edge_length)
+                got = FeatureEdges.of(self, crease_angle)
                 if store:
                     store[0].put(store[1], got.arrays())
             self._cache[key] = got

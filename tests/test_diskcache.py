@@ -322,6 +322,10 @@ def test_edge_lines_from_the_cache_need_no_edge_topology(tmp_path):
     np.testing.assert_array_equal(fe.crease_vertices, first.edges[fe.crease])
     np.testing.assert_array_equal(fe.crease_faces, first.edge_faces[fe.crease])
     assert len(fe.crease) == 6 * 4 and len(fe.boundary) == 12 and fe.mean_edge_length == first.mean_edge_length
+    length, count, closed = first.edge_networks(first.crease_edges(45.0))
+    np.testing.assert_array_equal(fe.network_length, length[fe.crease])
+    assert (fe.network_count == count[fe.crease]).all() and (fe.network_count == 4).all()  # each side's crease
+    assert (fe.network_closed == closed[fe.crease]).all() and not fe.network_closed.any()
     d = lines3d.extract(first, cam, lines=kinds, crease_min_length=1.0)  # each side's crease is 4 edges long
     assert all(len(d.lines(k).points) > 20 for k in kinds)
     svg = d.svg()

@@ -2,7 +2,6 @@
 import numpy as np
 
 from ..isolines import edge_segments
-from ..mesh import edge_networks
 
 
 def creases(fields):
@@ -20,8 +19,8 @@ def creases(fields):
     fe = m.feature_edges(fields.options["crease_angle"])
     keep = np.ones(len(fe.crease), bool)
     if fields.options["crease_min_length"] > 0:
-        length, count, closed = edge_networks(m.vertices, fe.crease_vertices, fe.mean_edge_length)
-        keep = (length >= fields.options["crease_min_length"]) | (closed & (count > 3))
+        long_enough = fe.network_length >= fields.options["crease_min_length"]
+        keep = long_enough | (fe.network_closed & (fe.network_count > 3))
     return edge_segments(m.vertices, fe.crease_vertices[keep], fe.crease[keep],
                          {"strength": np.ones(int(keep.sum()))})
 
