@@ -43,3 +43,19 @@ def test_edge_topology_equals_sorting_the_keys(name):
     got, want = _edge_topology(faces, with_order=True), reference(faces)
     for label, g, w in zip(("edges", "face_edges", "count", "order"), got, want):
         assert g.dtype == np.int64 and np.array_equal(g, w), f"{name}: {label} differs"
+
+
+def test_component_labels_match_scipy_connected_components():
+    """The compiled union-find numbers components as scipy does: in the order of their lowest node."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from lines3d.mesh import _component_labels
+
+    rng = np.random.default_rng(0)
+    for k, e in [(1, 0), (5, 0), (40, 10), (300, 200), (300, 600), (2000, 1500)]:
+        a, b = rng.integers(0, k, e), rng.integers(0, k, e)
+        n, label = connected_components(coo_matrix((np.ones(e), (a, b)), shape=(k, k)), directed=False)
+        got = _component_labels(a, b, k)
+        np.testing.assert_array_equal(got, np.unique(label, return_inverse=True)[1].reshape(-1))
+        assert got.max() + 1 == n
