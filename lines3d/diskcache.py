@@ -299,6 +299,19 @@ def _read(path):
     return out
 
 
+def package_stamp(name):
+    """Where package ``name`` is installed and when its ``__init__`` was written: it changes with every
+    install or upgrade, and is found without importing the package (or importlib.metadata, 35 ms)."""
+    import importlib.util
+
+    try:
+        spec = importlib.util.find_spec(name)
+        st = os.stat(spec.origin)
+    except (ImportError, ValueError, TypeError, AttributeError, OSError):  # not installed: the code hash applies
+        return f"{name}:?"
+    return f"{spec.origin}:{st.st_size}:{st.st_mtime_ns}"
+
+
 def _versions():
     global _code_hash
     if _code_hash is None:
@@ -307,13 +320,7 @@ def _versions():
         for name in _SOURCES:
             with open(os.path.join(here, name), "rb") as fh:
                 h.update(fh.read())
-        try:
-            from importlib.metadata import version
-
-            igl = version("libigl")
-        except Exception:  # not installed as a distribution: the code hash still applies
-            igl = "?"
         from . import __version__
 
-        _code_hash = (__version__, igl, h.hexdigest())
+        _code_hash = (__version__, package_stamp("igl"), h.hexdigest())
     return _code_hash

@@ -1026,15 +1026,12 @@ _READERS = None
 
 
 def _reader_versions():
-    """The versions of the packages whose code parses mesh files (a part of the file entries' key)."""
+    """The installs of the packages whose code parses mesh files (a part of the file entries' key)."""
     global _READERS
     if _READERS is None:
-        from importlib.metadata import PackageNotFoundError, version
+        from .diskcache import package_stamp
 
-        try:
-            _READERS = ("numpy", version("numpy"), "trimesh", version("trimesh"))
-        except PackageNotFoundError:  # pragma: no cover - not installed as distributions
-            _READERS = ("?",)
+        _READERS = (np.__version__, package_stamp("numpy"), package_stamp("trimesh"))
     return _READERS
 
 

@@ -337,3 +337,18 @@ def test_edge_lines_from_the_cache_need_no_edge_topology(tmp_path):
     np.savez(cache.path(key), __key__=np.array(key), **dict(fe.arrays(), crease_vertices=fe.crease_vertices + len(V)))
     third = cached_mesh(V, F, cache)
     assert lines3d.extract(third, cam, lines=kinds, crease_min_length=1.0).svg() == svg and cache.rejected == 1
+
+
+def test_package_stamp_changes_with_a_reinstall_and_never_imports(tmp_path, monkeypatch):
+    """Keys hold the install stamps of libigl, numpy and trimesh (where, size, write time of their
+    __init__): a reinstall or upgrade changes them, and reading them imports nothing."""
+    pkg = tmp_path / "fakepkg_l3d"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("raise RuntimeError('imported')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    first = diskcache.package_stamp("fakepkg_l3d")
+    assert first.startswith(str(pkg / "__init__.py")) and "fakepkg_l3d" not in sys.modules
+    os.utime(pkg / "__init__.py", ns=(0, 10 ** 18))  # rewritten by an upgrade
+    assert diskcache.package_stamp("fakepkg_l3d") != first
+    assert diskcache.package_stamp("no_such_package_l3d") == "no_such_package_l3d:?"
+    assert diskcache.package_stamp("igl") in diskcache._versions()
