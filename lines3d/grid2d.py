@@ -13,7 +13,7 @@ import numpy as np
 
 from ._jit import compile_kernels
 
-_NAMES = ("_scan_cell", "_knn", "_pairs")
+_NAMES = ("_scan_cell", "_knn", "_pairs", "_walk")
 
 
 class Grid(NamedTuple):
@@ -78,6 +78,23 @@ def pairs(grid: Grid, radius):
     out = np.empty((count, 2), np.int64)
     fn(g.points, g.order, g.start, g.x0, g.y0, g.cell, g.nx, g.ny, float(radius) ** 2, out)
     return out[np.lexsort((out[:, 1], out[:, 0]))]
+
+
+def walk(grid: Grid, p, owner, alive, next_xy, entries, stop_below):
+    """A nearest-neighbour walk: from the point ``p`` (2,), take the nearest grid point whose owner is
+    alive, mark that owner dead, move to ``next_xy`` of that point, and again, until no owner is left
+    alive or fewer than ``stop_below`` points have an alive owner (``entries`` (a,): how many points
+    each owner has). ``alive`` (a, bool) is updated in place. Returns (the points taken, in order
+    (s,) int64; the position reached (2,))."""
+    alive_points = int(entries[alive].sum())
+    out = np.empty(int(alive.sum()), np.int64)
+    pos = np.array(p, dtype=np.float64).reshape(2)
+    g = grid
+    n = _kernels()["_walk"](g.points, g.order, g.start, g.x0, g.y0, g.cell, g.nx, g.ny,
+                           np.ascontiguousarray(owner, dtype=np.int64), alive,
+                           np.ascontiguousarray(next_xy, dtype=np.float64), np.ascontiguousarray(entries, np.int64),
+                           alive_points, int(stop_below), pos, out)
+    return out[:n], pos
 
 
 def _kernels():
@@ -150,3 +167,27 @@ def _pairs(P, order, start, x0, y0, cell, nx, ny, r2, out):
                             out[count, 0], out[count, 1] = i, j
                         count += 1
     return count
+
+
+def _walk(P, order, start, x0, y0, cell, nx, ny, owner, alive, next_xy, entries, alive_points, stop_below, pos, out):
+    """The compiled loop of :func:`walk`: one nearest alive point at a time (a k = 1 query of
+    :func:`_knn`); returns how many were taken into ``out``; ``pos`` ends at the last position."""
+    q = np.empty((1, 2))
+    D, J = np.empty((1, 1)), np.empty((1, 1), np.int64)
+    n = 0
+    while n < out.shape[0]:
+        q[0, 0], q[0, 1] = pos[0], pos[1]
+        D[0, 0], J[0, 0] = np.inf, -1
+        _knn(P, order, start, x0, y0, cell, nx, ny, q, 1, np.inf, True, alive, owner, D, J)
+        c = J[0, 0]
+        if c < 0:
+            break
+        it = owner[c]
+        alive[it] = False
+        alive_points -= entries[it]
+        out[n] = c
+        n += 1
+        pos[0], pos[1] = next_xy[c, 0], next_xy[c, 1]
+        if alive_points < stop_below:
+            break
+    return n

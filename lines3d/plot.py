@@ -927,26 +927,26 @@ def _order_layer(S, sel, pen, improve, kicks, neighbours):
     items = np.concatenate([op, op, np.repeat(li, cnt)])
     pts = np.concatenate([a_idx[op], b_idx[op] - 1, ring])
     revs = np.concatenate([np.zeros(len(op), bool), np.ones(len(op), bool), np.zeros(len(ring), bool)])
-    # greedy nearest neighbour
+    # greedy nearest neighbour: from the pen, the nearest entry still unused, leaving the stroke at its
+    # other end (a loop where it was entered); the grid is rebuilt on the entries left whenever fewer
+    # than half of its entries are
     alive = np.ones(n, bool)
-    grid = grid2d.build(X[pts])
     p = X[a_idx[0]] if pen is None else pen
     perm, flip, entry = np.empty(n, np.int64), np.zeros(n, bool), a_idx.copy()
-    for step in range(n):
-        c = int(grid2d.knn(grid, p, 1, alive=alive, owner=items)[1][0, 0])  # the nearest entry still unused
-        it = items[c]
-        alive[it] = False
-        perm[step] = it
-        if loop[it]:
-            entry[it] = pts[c]
-            p = X[pts[c]]
-        else:
-            flip[step] = revs[c]
-            p = X[a_idx[it]] if revs[c] else X[b_idx[it] - 1]
-        left = alive[items]
-        if step + 1 < n and left.sum() < len(items) // 2:
+    step = 0
+    while step < n:
+        if step:
+            left = alive[items]
             items, pts, revs = items[left], pts[left], revs[left]
-            grid = grid2d.build(X[pts])
+        exit_at = np.where(loop[items], pts, np.where(revs, a_idx[items], b_idx[items] - 1))
+        taken, p = grid2d.walk(grid2d.build(X[pts]), p, items, alive, X[exit_at], np.bincount(items, minlength=n),
+                               len(items) // 2)
+        it = items[taken]
+        perm[step:step + len(taken)] = it
+        on_loop = loop[it]
+        entry[it[on_loop]] = pts[taken[on_loop]]
+        flip[step:step + len(taken)] = revs[taken] & ~on_loop
+        step += len(taken)
     A, B = X[a_idx].copy(), X[b_idx - 1].copy()
     A[loop] = B[loop] = X[entry[loop]]
     if improve and n > 1:

@@ -68,3 +68,27 @@ def test_empty_and_single():
     g = grid2d.build(np.array([[1.0, 1.0]]))
     assert grid2d.knn(g, np.zeros((1, 2)), 2)[1].tolist() == [[0, -1]]
     assert grid2d.pairs(grid2d.build(np.array([[1.0, 1.0]]), min_cell=1.0), 1.0).shape == (0, 2)
+
+
+def test_walk_takes_the_nearest_alive_point_each_time_like_a_brute_force_walk():
+    rng = np.random.default_rng(5)
+    P = np.round(rng.random((400, 2)) * 50, 1)  # rounded: distance ties, broken by the lower index
+    owner = rng.integers(0, 150, 400)
+    owner[:150] = np.arange(150)  # every owner has a point
+    next_xy = np.round(rng.random((400, 2)) * 50, 1)
+    entries = np.bincount(owner, minlength=150)
+    for stop_below in (0, 200):
+        alive = np.ones(150, bool)
+        taken, pos = grid2d.walk(grid2d.build(P), (3.0, 4.0), owner, alive, next_xy, entries, stop_below)
+        want, live, p, points_alive = [], np.ones(150, bool), np.array([3.0, 4.0]), 400
+        while live.any():
+            d = np.where(live[owner], ((P - p) ** 2).sum(1), np.inf)
+            c = int(np.flatnonzero(d == d.min())[0])
+            want.append(c)
+            live[owner[c]] = False
+            points_alive -= entries[owner[c]]
+            p = next_xy[c]
+            if points_alive < stop_below:
+                break
+        assert taken.tolist() == want and np.array_equal(alive, live) and np.array_equal(pos, p)
+        assert len(want) == 150 if stop_below == 0 else 0 < len(want) < 150  # stopped early
