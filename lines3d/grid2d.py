@@ -169,7 +169,8 @@ def _pairs(P, order, start, x0, y0, cell, nx, ny, r2, out):
     return count
 
 
-def _walk(P, order, start, x0, y0, cell, nx, ny, owner, alive, next_xy, entries, alive_points, stop_below, pos, out):
+def _walk(P, order, start, x0, y0, cell, nx, ny, owner, alive, next_xy, entries, alive_points, stop_below, pos,
+          out):
     """The compiled loop of :func:`walk`: one nearest alive point at a time (a k = 1 query of
     :func:`_knn`); returns how many were taken into ``out``; ``pos`` ends at the last position."""
     q = np.empty((1, 2))

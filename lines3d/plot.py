@@ -351,7 +351,8 @@ def _runs(S: Strokes, mask, extend=False, min_points=2) -> Strokes:
     pos = np.repeat(start - (np.cumsum(length) - length), length) + np.arange(int(length.sum()))
     take = idx[pos]
     offsets = np.concatenate([[0], np.cumsum(length)]).astype(np.int64)
-    return Strokes(S.points[take], offsets, {kk: v[take] for kk, v in S.attrs.items()}, S.closed[stroke] & whole[stroke],
+    return Strokes(S.points[take], offsets, {kk: v[take] for kk, v in S.attrs.items()},
+                   S.closed[stroke] & whole[stroke],
                    np.asarray(S.kind[stroke], object), np.asarray(S.hidden[stroke], bool), S.keep[take], S.size)
 
 
@@ -492,7 +493,8 @@ class _Samples:
 
     @staticmethod
     def concatenate(parts):
-        return _Samples(Strokes.concatenate([p.strokes for p in parts]), np.concatenate([p.tangents for p in parts]),
+        return _Samples(Strokes.concatenate([p.strokes for p in parts]),
+                        np.concatenate([p.tangents for p in parts]),
                         np.concatenate([p.lengths for p in parts]))
 
 
