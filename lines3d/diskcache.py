@@ -259,22 +259,6 @@ def resolve(cache):
     raise OptionError(f"cache must be True, False, None, a folder or a DiskCache, got {type(cache).__name__}")
 
 
-#: Entries with more bytes than this have their members' CRCs computed on two threads (zlib releases the GIL).
-CRC_THREADS_MIN = 8 << 20
-
-
-def _crc32s(buffers):
-    """zlib.crc32 of each buffer, the large ones on two threads when there is that much to check."""
-    import zlib
-
-    if sum(len(b) for b in buffers) < CRC_THREADS_MIN or len(buffers) < 2:
-        return [zlib.crc32(b) for b in buffers]
-    from concurrent.futures import ThreadPoolExecutor
-
-    with ThreadPoolExecutor(2) as pool:
-        return list(pool.map(zlib.crc32, buffers))
-
-
 def _read(path):
     """The arrays of an uncompressed ``.npz``, memory-mapped read-only (no copy), each member's
     CRC checked. Parses headers only (no pickle: object arrays are refused); ValueError (or
@@ -291,7 +275,7 @@ def _read(path):
         mm = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
         z = zipfile.ZipFile(fh)  # the central directory: a truncated or foreign file fails here
         infos = z.infolist()
-    spans = []
+    out = {}
     for info in infos:
         if info.compress_type != zipfile.ZIP_STORED or not info.filename.endswith(".npy"):
             raise ValueError(f"not a plain .npz member: {info.filename}")
@@ -299,14 +283,8 @@ def _read(path):
         if sig != b"PK\x03\x04":
             raise ValueError("bad local header")
         start = info.header_offset + 30 + name_len + extra_len
-        if start + info.file_size > len(mm):
-            raise ValueError(f"member {info.filename} is truncated")
-        spans.append((start, start + info.file_size))
-    view = memoryview(mm)
-    crcs = _crc32s([view[a:b] for a, b in spans])
-    out = {}
-    for info, (start, end), crc in zip(infos, spans, crcs):
-        if crc != info.CRC:
+        end = start + info.file_size
+        if end > len(mm) or zlib.crc32(memoryview(mm)[start:end]) != info.CRC:
             raise ValueError(f"member {info.filename} is truncated or corrupt")
         fp = io.BytesIO(mm[start:min(end, start + 1 << 17)])
         version = np.lib.format.read_magic(fp)
