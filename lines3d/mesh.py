@@ -77,12 +77,9 @@ class SmoothSurface:
         special = np.zeros(len(mesh.vertices), bool)
         special[mesh.edges[cut].reshape(-1)] = True
         plain = mesh.referenced_vertices & ~special
-        sid = np.full(3 * m, -1, np.int64)
-        plain_id = np.cumsum(plain) - 1
-        on_plain = plain[corner_vertex]
-        sid[on_plain] = plain_id[corner_vertex[on_plain]]
+        sid = (np.cumsum(plain) - 1)[corner_vertex]  # right at plain corners; the special ones follow
         n_plain = int(plain.sum())
-        special_corners = np.flatnonzero(~on_plain)
+        special_corners = np.flatnonzero(~plain[corner_vertex])
         if len(special_corners):
             # two faces sharing a smooth manifold edge share its end corners at special vertices
             e = np.flatnonzero((mesh.edge_face_count == 2) & ~crease_edges & special[mesh.edges].any(axis=1))
@@ -95,9 +92,8 @@ class SmoothSurface:
                 c2 = 3 * f2[on] + np.argmax(F[f2[on]] == v[on, None], axis=1)
                 a.append(c1)
                 b.append(c2)
-            local = np.full(3 * m, -1, np.int64)
-            local[special_corners] = np.arange(len(special_corners))
-            a, b = local[np.concatenate(a)], local[np.concatenate(b)]
+            # their positions among the special corners (ascending: np.flatnonzero)
+            a, b = (np.searchsorted(special_corners, np.concatenate(x)) for x in (a, b))
             # corners of one vertex only link to each other, so no component mixes vertices
             sid[special_corners] = n_plain + _component_labels(a, b, len(special_corners))
         self.faces = _frozen(sid.reshape(m, 3))
