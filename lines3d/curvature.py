@@ -850,7 +850,7 @@ def _ring2_sums(G, good, rows, nrm, count, S):
             for k in range(3):
                 if level[G[f, k]] > 0:
                     ptr[G[f, k] + 1] += 1
-    ptr = np.cumsum(ptr)
+    _running_sum(ptr)
     fill = ptr[:-1].copy()
     faces = np.empty(ptr[-1], np.int64)
     for f in range(m):
@@ -1053,6 +1053,14 @@ def _vertex_areas(F, ca, area):
 
 
 @_kernel()
+def _running_sum(a):
+    """a[i] += a[i - 1] in order, in place: np.cumsum without numba.np.arraymath, whose import (when
+    a cached kernel that uses it loads) imports scipy.linalg, 0.2 s of a cold run."""
+    for i in range(1, a.shape[0]):
+        a[i] += a[i - 1]
+
+
+@_kernel()
 def _adjacency(F, n):
     """One-ring neighbours of each vertex (no self, no duplicates) as CSR ``(ptr, nbr)``."""
     m = F.shape[0]
@@ -1060,7 +1068,8 @@ def _adjacency(F, n):
     for f in range(m):
         for k in range(3):
             count[F[f, k] + 1] += 2
-    slot = np.cumsum(count)
+    slot = count.copy()
+    _running_sum(slot)
     cand = np.empty(6 * m, np.int32)  # the two other corners of each incident face, by vertex
     fill = slot[:-1].copy()
     for f in range(m):
@@ -1079,7 +1088,8 @@ def _adjacency(F, n):
                 cand[end] = u
                 end += 1
         count[v + 1] = end - slot[v]
-    ptr = np.cumsum(count)
+    ptr = count.copy()
+    _running_sum(ptr)
     nbr = np.empty(ptr[-1], np.int32)
     for v in prange(n):
         nbr[ptr[v] : ptr[v + 1]] = cand[slot[v] : slot[v] + ptr[v + 1] - ptr[v]]

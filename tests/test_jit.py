@@ -27,7 +27,8 @@ numba.core.base.BaseContext.refresh = counted
 mesh = lines3d.examples.mesh("vase")
 d = lines3d.extract(mesh, lines3d.Camera.fit(mesh), lines=lines3d.kinds())
 points = {f"{k} {h}": d.lines(k, hidden=h).points.tolist() for k in d.kinds for h in (False, True)}
-print(json.dumps({"refreshes": refreshes[0], "points": points, "svg": d.svg()}))
+print(json.dumps({"refreshes": refreshes[0], "points": points, "svg": d.svg(),
+                  "arraymath": "numba.np.arraymath" in sys.modules}))
 """
 
 
@@ -46,4 +47,7 @@ def test_cached_kernels_load_without_a_refresh_and_draw_the_same():
     assert quick["refreshes"] == 0  # nothing compiled, and loading did not refresh the target
     assert stock["refreshes"] > 0  # numba's own loader refreshes (so the count above can fail)
     assert quick["points"] == stock["points"] and quick["svg"] == stock["svg"]
+    # no cached kernel of a first drawing (precompute included) needs numba.np.arraymath, whose import
+    # imports scipy.linalg (0.2 s): np.cumsum and the array reductions live there
+    assert not quick["arraymath"] and stock["arraymath"]
     assert sum(len(p) for p in quick["points"].values()) > 500  # there is a drawing to compare
