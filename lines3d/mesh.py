@@ -361,6 +361,19 @@ class Mesh:
         got = cache.load(key, build)
         return (got, None) if got is not None else (None, (cache, key))
 
+    def _kept(self, kind, build, compute, **options):
+        """The ``kind`` object for ``options``, once per mesh: from memory, else ``build(entry)`` of the
+        disk-cache entry, else ``compute()``, whose ``arrays()`` are then stored."""
+        key = (kind, *options.values())
+        if key not in self._cache:
+            got, store = self._from_disk(kind, build, **options)
+            if got is None:
+                got = compute()
+                if store:
+                    store[0].put(store[1], got.arrays())
+            self._cache[key] = got
+        return self._cache[key]
+
     def _stored(self, kind, compute, checks, **options):
         """Arrays (a dict) from the disk cache under ``kind`` and ``options`` when there, else
         ``compute()``'s, stored. ``checks`` maps each name to the ``_fits`` arguments (shape,
@@ -523,33 +536,18 @@ class Mesh:
     def feature_edges(self, crease_angle):
         """The crease and boundary edges at ``crease_angle`` degrees (cached, on disk too), so that
         drawing them and the contours along creases does not need the whole edge topology."""
-        key = ("feature_edges", float(crease_angle))
-        if key not in self._cache:
-            got, store = self._from_disk("feature_edges", lambda d: FeatureEdges.from_arrays(self, d),
-                                         crease_angle=key[1])
-            if got is None:
-                got = FeatureEdges.of(self, crease_angle)
-                if store:
-                    store[0].put(store[1], got.arrays())
-            self._cache[key] = got
-        return self._cache[key]
+        return self._kept("feature_edges", lambda d: FeatureEdges.from_arrays(self, d),
+                          lambda: FeatureEdges.of(self, crease_angle), crease_angle=float(crease_angle))
 
     def curvature(self, crease_angle, smoothing):
         """Curvature of the smooth surface, computed once per (crease_angle, smoothing) and cached.
 
         ``smoothing`` is the smoothing width in mean edge lengths (0: none).
         """
-        key = ("curvature", float(crease_angle), float(smoothing))
-        if key not in self._cache:
-            surface = self.smooth_surface(crease_angle)
-            c, store = self._from_disk("curvature", lambda d: Curvature.from_arrays(d, len(surface.parent)),
-                                       crease_angle=key[1], smoothing=key[2])
-            if c is None:
-                c = Curvature.compute(surface, smoothing)
-                if store:
-                    store[0].put(store[1], c.arrays())
-            self._cache[key] = c
-        return self._cache[key]
+        surface = self.smooth_surface(crease_angle)
+        return self._kept("curvature", lambda d: Curvature.from_arrays(d, len(surface.parent)),
+                          lambda: Curvature.compute(surface, smoothing), crease_angle=float(crease_angle),
+                          smoothing=float(smoothing))
 
     def cleaned(self) -> "Mesh":
         """This mesh repaired for drawing by :func:`repair` with its defaults: welded, without
@@ -613,15 +611,9 @@ class Mesh:
 
     def smooth_surface(self, crease_angle):
         """The mesh split along creases sharper than ``crease_angle`` degrees (cached)."""
-        key = ("smooth", float(crease_angle))
-        if key not in self._cache:
-            s, store = self._from_disk("smooth", lambda d: SmoothSurface.from_arrays(self, d), crease_angle=key[1])
-            if s is None:
-                s = SmoothSurface(self, self.crease_edges(crease_angle))
-                if store:
-                    store[0].put(store[1], s.arrays())
-            self._cache[key] = s
-        return self._cache[key]
+        return self._kept("smooth", lambda d: SmoothSurface.from_arrays(self, d),
+                          lambda: SmoothSurface(self, self.crease_edges(crease_angle)),
+                          crease_angle=float(crease_angle))
 
 
 # --- repair ---------------------------------------------------------------------------------------
