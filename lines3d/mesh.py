@@ -145,14 +145,28 @@ def _fits(a, shape, bound, name, low=0, index=(np.int64,)):
     return a
 
 
+def _component_roots(a, b, k):
+    """(k,) the lowest node of the component of each of k nodes linked by the edges (a[i], b[i]): the
+    union-find of repair's orientation (meshkernels._orient_faces), its parity unused."""
+    from .meshkernels import compiled
+
+    root, flips = np.empty(k, np.int64), np.empty(k, bool)
+    a, b = np.ascontiguousarray(a, np.int64), np.ascontiguousarray(b, np.int64)
+    compiled()["_orient_faces"](a, b, np.zeros(len(a), bool), k, root, flips)
+    return root
+
+
+def _numbered(root):
+    """(labels (k,), count): components numbered 0, 1, ... in the order of their roots, given each
+    node's root (a node that is its own root); as np.unique(root, return_inverse=True), without a sort."""
+    is_root = root == np.arange(len(root))
+    return (np.cumsum(is_root) - 1)[root], int(is_root.sum())
+
+
 def _component_labels(a, b, k):
     """(k,) component of each of k nodes linked by the edges (a[i], b[i]), numbered 0, 1, ... in the
     order of their lowest nodes (as scipy's connected_components numbers them)."""
-    from .meshkernels import compiled
-
-    root = np.empty(k, np.int64)
-    compiled()["_components"](np.ascontiguousarray(a, np.int64), np.ascontiguousarray(b, np.int64), root)
-    return (np.cumsum(root == np.arange(k)) - 1)[root]
+    return _numbered(_component_roots(a, b, k))[0]
 
 
 def edge_networks(vertices, edges, mean_edge_length):
@@ -162,11 +176,7 @@ def edge_networks(vertices, edges, mean_edge_length):
     k, n = len(edges), len(vertices)
     if not k:
         return np.zeros(0), np.zeros(0, np.int64), np.zeros(0, bool)
-    from .meshkernels import compiled
-
-    label = np.empty(n, np.int64)
-    compiled()["_components"](np.ascontiguousarray(edges[:, 0], np.int64),
-                              np.ascontiguousarray(edges[:, 1], np.int64), label)
+    label = _component_roots(edges[:, 0], edges[:, 1], n)
     net = label[edges[:, 0]]
     free = np.bincount(label[np.bincount(edges.ravel(), minlength=n) == 1], minlength=n)
     edge_length = np.linalg.norm(vertices[edges[:, 0]] - vertices[edges[:, 1]], axis=1)
@@ -754,11 +764,7 @@ def _orient(mesh):
     a, b = f1[two], f2[two]
     root, flips = np.empty(m, np.int64), np.empty(m, bool)
     k["_orient_faces"](a, b, odd[two], m, root, flips)
-    # components numbered in the order of their roots (as np.unique would, without its sort): each
-    # face's root is a face whose own root is itself
-    is_root = root == np.arange(m)
-    label = (np.cumsum(is_root) - 1)[root]
-    ncomp = int(is_root.sum())
+    label, ncomp = _numbered(root)
     # closed components: all their edges have two faces
     count_at = mesh.edge_face_count[mesh.face_edges]  # (m, 3)
     open_comp = np.zeros(ncomp, bool)

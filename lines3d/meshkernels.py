@@ -8,7 +8,7 @@ import numpy as np
 
 from ._jit import compile_kernels
 
-_NAMES = ("_edge_sort", "_components", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths",
+_NAMES = ("_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths",
           "_unit_rows", "_vertex_faces", "_ring_faces", "_edge_faces")
 #: Buckets (half-edges leaving one vertex) longer than this are sorted with a merge sort, not by insertion.
 _INSERTION_MAX = 32
@@ -78,27 +78,6 @@ def _edge_sort(faces, n, order, inverse, edges, count):
         inverse[h] = ne - 1
         count[ne - 1] += 1
     return ne
-
-
-def _components(a, b, root):
-    """Connected components of the graph on len(root) nodes with edges (a[i], b[i]): root[v] gets the
-    lowest node of v's component (a union-find that links the higher root under the lower)."""
-    for v in range(root.shape[0]):
-        root[v] = v
-    for e in range(a.shape[0]):
-        ra, rb = a[e], b[e]
-        while root[ra] != ra:
-            root[ra] = root[root[ra]]
-            ra = root[ra]
-        while root[rb] != rb:
-            root[rb] = root[root[rb]]
-            rb = root[rb]
-        if ra < rb:
-            root[rb] = ra
-        elif rb < ra:
-            root[ra] = rb
-    for v in range(root.shape[0]):  # roots are lower than their nodes, so one pass in order resolves all
-        root[v] = root[root[v]]
 
 
 def _find(parent, parity, x):
