@@ -15,6 +15,7 @@ pool costs more than small meshes take (each iteration writes only its own outpu
 """
 from __future__ import annotations
 
+import functools
 import threading
 import types
 
@@ -101,29 +102,23 @@ def _load_without_refresh(dispatcher):
         dispatcher._cache.__class__ = cls
 
 
-_QUICK_CACHE = []
-
-
+@functools.cache
 def _quick_cache_class():
     """numba's FunctionCache with a load_overload that skips the target refresh (None if numba differs)."""
-    if not _QUICK_CACHE:
-        try:
-            from numba.core.caching import FunctionCache
-            from numba.core.runtime import rtsys
-        except ImportError:  # pragma: no cover - another numba layout
-            _QUICK_CACHE.append(None)
-            return None
-        if not all(hasattr(FunctionCache, a) for a in ("_load_overload", "_guard_against_spurious_io_errors")):
-            _QUICK_CACHE.append(None)  # pragma: no cover
-            return None
+    try:
+        from numba.core.caching import FunctionCache
+        from numba.core.runtime import rtsys
+    except ImportError:  # pragma: no cover - another numba layout
+        return None
+    if not all(hasattr(FunctionCache, a) for a in ("_load_overload", "_guard_against_spurious_io_errors")):
+        return None  # pragma: no cover
 
-        class QuickLoadCache(FunctionCache):
-            def load_overload(self, sig, target_context):
-                if not QUICK_LOAD:
-                    return super().load_overload(sig, target_context)
-                rtsys.initialize(target_context)
-                with self._guard_against_spurious_io_errors():
-                    return self._load_overload(sig, target_context)
+    class QuickLoadCache(FunctionCache):
+        def load_overload(self, sig, target_context):
+            if not QUICK_LOAD:
+                return super().load_overload(sig, target_context)
+            rtsys.initialize(target_context)
+            with self._guard_against_spurious_io_errors():
+                return self._load_overload(sig, target_context)
 
-        _QUICK_CACHE.append(QuickLoadCache)
-    return _QUICK_CACHE[0]
+    return QuickLoadCache
