@@ -453,10 +453,11 @@ def dedupe(S: Strokes, tolerance=1.0, priority=PRIORITY, max_angle=30.0):
     h = tol / 4
     out = {}
     for flag in (False, True):
-        present = [k for k in ranked if ((S.kind == k) & (S.hidden == flag)).any()]
+        sels = [(kind, (S.kind == kind) & (S.hidden == flag)) for kind in ranked]
+        present = [(kind, sel) for kind, sel in sels if sel.any()]
         higher = None  # _Samples of the strokes kept so far, densified to h
-        for n, kind in enumerate(present):
-            low = S.select((S.kind == kind) & (S.hidden == flag))
+        for n, (kind, sel) in enumerate(present):
+            low = S.select(sel)
             last = n + 1 == len(present)
             if higher is None:
                 out[(flag, kind)] = low
