@@ -75,7 +75,8 @@ _HUNDREDTHS = [""] + [f".{i:02d}".rstrip("0") for i in range(1, 100)]
 
 
 def _fmt_hundredths(x):
-    """[_fmt(v) for v in x] for a float array (the same strings, without a format call per number)."""
+    """[_fmt(np.round(v, 2) + 0.0) for v in x] for a float array: rounded to hundredths, then written as
+    _fmt writes numbers ("-0" as "0"), without a format call per number."""
     h = np.rint(np.asarray(x, np.float64) * 100).astype(np.int64)
     a = np.abs(h)
     return [("-" if n else "") + str(i) + _HUNDREDTHS[f]
