@@ -1,6 +1,7 @@
 """Chaining: segments -> polylines, joined exactly where endpoint keys match."""
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -69,6 +70,17 @@ class Polylines:
                          np.concatenate([p.closed for p in parts]))
 
 
+_TABLES = threading.local()
+
+
+def _key_table(size):
+    """A (>= size,) int64 array of -1, this thread's (:func:`kernels._pair_ends` leaves it all -1)."""
+    t = getattr(_TABLES, "table", None)
+    if t is None or len(t) < size:
+        t = _TABLES.table = np.full(max(size, 1024), -1, np.int64)
+    return t
+
+
 def chain(seg: Segments) -> Polylines:
     """Join segments that share an endpoint key into polylines.
 
@@ -79,27 +91,20 @@ def chain(seg: Segments) -> Polylines:
     s = len(seg)
     if s == 0:
         return Polylines.empty(seg.attrs)
-    keys = seg.keys.reshape(-1).copy()
-    free = keys < 0
-    keys[free] = keys.max() + 1 + np.arange(free.sum())
-    # a segment whose two ends share a key (zero length) would close on itself
-    degenerate = seg.keys[:, 0] == seg.keys[:, 1]
-    keys[np.repeat(degenerate, 2)] = keys.max() + 1 + np.arange(2 * degenerate.sum())
-    _, node = np.unique(keys, return_inverse=True)
-    node = node.reshape(-1)
-    degree = np.bincount(node)
-    order = np.argsort(node, kind="stable")
-    first = np.searchsorted(node[order], np.arange(len(degree)))
-    partner = np.full(2 * s, -1, np.int64)
-    pair = np.flatnonzero(degree == 2)
-    a, b = order[first[pair]], order[first[pair] + 1]
-    partner[a], partner[b] = b, a
     from .kernels import compiled
 
-    order, starts, closed = compiled()["_walk"](partner, s)
+    kernels = compiled()
+    keys = np.ascontiguousarray(seg.keys, dtype=np.int64)
+    partner = np.empty(2 * s, np.int64)
+    kernels["_pair_ends"](keys, _key_table(int(keys.max()) + 1), partner)
+    order, starts, closed = kernels["_walk"](partner, s)
     # each polyline: its first segment's entry end, then every segment's exit end
-    take = np.insert(order ^ 1, starts[:-1], order[starts[:-1]])
     offsets = starts + np.arange(len(starts))
+    take = np.empty(s + len(starts) - 1, np.int64)
+    head = np.zeros(len(take), bool)
+    head[offsets[:-1]] = True
+    take[offsets[:-1]] = order[starts[:-1]]
+    take[~head] = order ^ 1
     pts = seg.points.reshape(-1, 3)
     return Polylines(pts[take], offsets.astype(np.int64), {k: v.reshape(-1)[take] for k, v in seg.attrs.items()},
                      closed.astype(bool))

@@ -9,7 +9,7 @@ import numpy as np
 
 from ._jit import compile_kernels
 
-_NAMES = ("_lengths", "_walk", "_clip", "_zero_segments", "_extrema_edge", "_extrema_count", "_extrema", "_faces_where", "_frame_fields",
+_NAMES = ("_lengths", "_pair_ends", "_walk", "_runs_count", "_runs_fill", "_clip", "_zero_segments", "_extrema_edge", "_extrema_count", "_extrema", "_faces_where", "_frame_fields",
           "_sc_fields", "_view_curvature", "_mark_corners", "_face_gradients", "_directional_gradient",
           "_densify_count", "_densify", "_project_points")
 _PARALLEL = ("_zero_segments", "_project_points", "_extrema_count", "_extrema", "_faces_where", "_frame_fields", "_sc_fields",
@@ -34,6 +34,124 @@ def _lengths(P, offsets, out):
                 d2 += d * d
             total += np.sqrt(d2)
         out[p] = total
+
+
+def _pair_ends(keys, table, partner):
+    """partner[e] = the other end with end e's key when exactly two ends share it, else -1.
+
+    keys : (s, 2) int, end e = 2 i + side of segment i; a key < 0 and the ends of a segment whose two
+    keys are equal count as free. table : (K,) int, K > every key, all -1; it is all -1 again on return.
+    """
+    s = keys.shape[0]
+    for i in range(s):
+        a, b = keys[i, 0], keys[i, 1]
+        free = a == b
+        for side in range(2):
+            e = 2 * i + side
+            partner[e] = -1
+            k = keys[i, side]
+            if free or k < 0:
+                continue
+            t = table[k]
+            if t == -1:  # first end with this key
+                table[k] = e
+            elif t >= 0:  # second: pair them; table now says "two, the second is e"
+                partner[e], partner[t] = t, e
+                table[k] = -2 - e
+            else:  # third or later: a junction, where no end is joined
+                j = -2 - t
+                if partner[j] >= 0:
+                    partner[partner[j]] = -1
+                    partner[j] = -1
+    for i in range(s):
+        for side in range(2):
+            k = keys[i, side]
+            if k >= 0:
+                table[k] = -1
+
+
+def _runs_count(offsets, closed, label, min_run, out):
+    """Count the pieces of :func:`lines3d.strokes.split_runs`; out = (pieces, points).
+
+    First flips, in place in ``label`` (N,) bool, twice over, every run shorter than ``min_run``
+    points that has a run of its polyline on both sides (all runs of one pass judged on the labels
+    the pass started with).
+    """
+    pieces, points = 0, 0
+    for p in range(offsets.shape[0] - 1):
+        s, e = offsets[p], offsets[p + 1]
+        if e <= s:
+            continue
+        for _ in range(2):
+            i = s
+            while i < e:
+                j = i + 1
+                while j < e and label[j] == label[i]:
+                    j += 1
+                if i > s and j < e and j - i < min_run:
+                    for k in range(i, j):
+                        label[k] = not label[k]
+                i = j
+        runs, last = 0, s
+        i = s
+        while i < e:
+            j = i + 1
+            while j < e and label[j] == label[i]:
+                j += 1
+            runs += 1
+            last = i
+            i = j
+        if runs == 1:
+            pieces, points = pieces + 1, points + e - s
+        else:
+            join = closed[p] and label[s] == label[last]
+            pieces += runs - 1 if join else runs
+            points += e - s + runs - 1 - (1 if join else 0)
+    out[0], out[1] = pieces, points
+
+
+def _runs_fill(offsets, closed, label, take, out_offsets, out_label, out_closed):
+    """Fill the pieces counted by :func:`_runs_count` (same ``label``, flipped already): the points
+    ``take`` of each, their ``out_offsets``, label and closed flag."""
+    q, k = 0, 0
+    for p in range(offsets.shape[0] - 1):
+        s, e = offsets[p], offsets[p + 1]
+        if e <= s:
+            continue
+        first_end, last = e, s
+        i = s
+        while i < e:  # the first run's end and the last run's start
+            j = i + 1
+            while j < e and label[j] == label[i]:
+                j += 1
+            if i == s:
+                first_end = j
+            last = i
+            i = j
+        if first_end == e:  # one run: the polyline as it is
+            out_offsets[q], out_label[q], out_closed[q] = k, label[s], closed[p]
+            for t in range(s, e):
+                take[k] = t
+                k += 1
+            q += 1
+            continue
+        join = closed[p] and label[s] == label[last]
+        i = first_end if join else s  # a joined loop's first run goes at the end of its last run
+        while i < e:
+            j = i + 1
+            while j < e and label[j] == label[i]:
+                j += 1
+            out_offsets[q], out_label[q], out_closed[q] = k, label[i], False
+            for t in range(i, min(j + 1, e)):  # to the first point of the next run
+                take[k] = t
+                k += 1
+            if j == e and join:
+                for t in range(s + 1, first_end + 1):
+                    take[k] = t
+                    k += 1
+            q += 1
+            i = j
+    out_offsets[q] = k
 
 
 def _walk(partner, s):

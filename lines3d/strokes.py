@@ -81,56 +81,21 @@ def split_runs(P: Polylines, label, min_run=2):
     """Split polylines where the boolean per-point ``label`` changes.
 
     Runs of fewer than ``min_run`` points between two runs of the other label are
-    flipped first (depth-buffer flicker). Neighbouring pieces share their end point.
+    flipped first (depth-buffer flicker), twice over. Neighbouring pieces share their end point;
+    a loop whose first and last runs carry the same label keeps them as one piece.
     Returns ``(pieces, piece_label)``: Polylines and (p,) bool.
     """
-    label = np.asarray(label, bool).copy()
-    n = len(label)
-    if n == 0:
+    from .kernels import compiled
+
+    label = np.array(label, dtype=np.bool_).reshape(-1)
+    if len(label) == 0:
         return P, np.zeros(0, bool)
-    poly = np.repeat(np.arange(len(P)), np.diff(P.offsets))
-    for _ in range(2):
-        start = np.ones(n, bool)
-        start[1:] = (label[1:] != label[:-1]) | (poly[1:] != poly[:-1])
-        run = np.cumsum(start) - 1
-        run_start = np.flatnonzero(start)
-        run_len = np.diff(np.append(run_start, n))
-        run_poly = poly[run_start]
-        prev_same = np.r_[False, run_poly[1:] == run_poly[:-1]]
-        next_same = np.r_[run_poly[1:] == run_poly[:-1], False]
-        flip = (run_len < min_run) & prev_same & next_same
-        label ^= flip[run]
-    start = np.ones(n, bool)
-    start[1:] = (label[1:] != label[:-1]) | (poly[1:] != poly[:-1])
-    run_start = np.flatnonzero(start)
-    run_end = np.append(run_start[1:], n)  # exclusive
-    run_poly = poly[run_start]
-    # extend each run to the first point of the next run of the same polyline
-    cont = np.r_[run_poly[1:] == run_poly[:-1], False]
-    run_end = run_end + cont
-    piece_closed = P.closed[run_poly] & ~np.isin(run_poly, run_poly[cont])
-    # a loop split into runs: its last run continues into its first when both carry the same label
-    nrun = len(run_start)
-    first_run = np.r_[True, run_poly[1:] != run_poly[:-1]]
-    last_run = np.r_[run_poly[1:] != run_poly[:-1], True]
-    split_loop = P.closed[run_poly] & ~(first_run & last_run)
-    a = np.flatnonzero(first_run & split_loop)  # first run of each split loop
-    b = np.flatnonzero(last_run & split_loop)   # its last run, same order
-    join = label[run_start[a]] == label[run_start[b]]
-    a, b = a[join], b[join]
-    keep = np.ones(nrun, bool)
-    keep[a] = False
-    # each piece is its run's interval, and for a joined last run also the first run minus its first point
-    piece = np.cumsum(keep) - 1
-    iv_start = np.concatenate([run_start[keep], run_start[a] + 1])
-    iv_end = np.concatenate([run_end[keep], run_end[a]])
-    iv_piece = np.concatenate([piece[keep], piece[b]])
-    iv_sub = np.concatenate([np.zeros(int(keep.sum()), np.int64), np.ones(len(a), np.int64)])
-    o = np.lexsort((iv_sub, iv_piece))
-    iv_start, iv_len, iv_piece = iv_start[o], iv_end[o] - iv_start[o], iv_piece[o]
-    take = np.repeat(iv_start - np.concatenate([[0], np.cumsum(iv_len)[:-1]]), iv_len) + np.arange(int(iv_len.sum()))
-    offsets = np.concatenate([[0], np.cumsum(np.bincount(iv_piece, iv_len, minlength=int(keep.sum())))])
-    offsets = offsets.astype(np.int64)
-    lab = label[run_start][keep]
-    closed = piece_closed[keep]
-    return Polylines(P.points[take], offsets, {k: v[take] for k, v in P.attrs.items()}, closed), lab
+    kernels = compiled()
+    offsets = np.ascontiguousarray(P.offsets, dtype=np.int64)
+    closed = np.ascontiguousarray(P.closed, dtype=np.bool_)
+    count = np.empty(2, np.int64)
+    kernels["_runs_count"](offsets, closed, label, int(min_run), count)
+    take, out_offsets = np.empty(count[1], np.int64), np.empty(count[0] + 1, np.int64)
+    lab, out_closed = np.empty(count[0], np.bool_), np.empty(count[0], np.bool_)
+    kernels["_runs_fill"](offsets, closed, label, take, out_offsets, lab, out_closed)
+    return Polylines(P.points[take], out_offsets, {k: v[take] for k, v in P.attrs.items()}, out_closed), lab

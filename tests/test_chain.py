@@ -219,3 +219,50 @@ def test_closed_loops_repeat_their_first_point_bitwise(torus, projection, where)
     assert loops
     gaps = [float(np.abs(p[0] - p[-1]).max()) for p in loops]
     assert gaps == [0.0] * len(loops), f"loop closure gaps {gaps}"
+
+
+# --- the compiled key pairing against a sort-based reference -----------------------------------------
+def chain_by_sorting(seg):
+    """The reference: pair the ends by sorting their keys (np.unique), then walk (the former chain)."""
+    from lines3d.kernels import compiled
+
+    s = len(seg)
+    keys = seg.keys.reshape(-1).copy()
+    free = keys < 0
+    keys[free] = keys.max() + 1 + np.arange(free.sum())
+    degenerate = seg.keys[:, 0] == seg.keys[:, 1]
+    keys[np.repeat(degenerate, 2)] = keys.max() + 1 + np.arange(2 * degenerate.sum())
+    _, node = np.unique(keys, return_inverse=True)
+    node = node.reshape(-1)
+    degree = np.bincount(node)
+    order = np.argsort(node, kind="stable")
+    first = np.searchsorted(node[order], np.arange(len(degree)))
+    partner = np.full(2 * s, -1, np.int64)
+    pair = np.flatnonzero(degree == 2)
+    a, b = order[first[pair]], order[first[pair] + 1]
+    partner[a], partner[b] = b, a
+    order, starts, closed = compiled()["_walk"](partner, s)
+    take = np.insert(order ^ 1, starts[:-1], order[starts[:-1]])
+    return take, starts + np.arange(len(starts)), closed
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_chain_matches_the_sort_based_pairing(seed):
+    """Random key graphs with paths, loops, junctions (3-5 ends on a key), free ends and zero-length
+    segments: the compiled pairing chains exactly as pairing by sorting the keys does."""
+    rng = np.random.default_rng(seed)
+    s = int(rng.integers(1, 400))
+    keys = rng.integers(0, max(2, int(s * rng.uniform(0.5, 1.5))), size=(s, 2))
+    keys[rng.random((s, 2)) < 0.05] = -1
+    same = rng.random(s) < 0.03
+    keys[same, 1] = keys[same, 0]
+    seg = Segments(rng.random((s, 2, 3)), keys, np.arange(s), {"a": rng.random((s, 2))})
+    P = chain(seg)
+    take, offsets, closed_ = chain_by_sorting(seg)
+    assert np.array_equal(P.points, seg.points.reshape(-1, 3)[take]) and np.array_equal(P.offsets, offsets)
+    assert np.array_equal(P.attrs["a"], seg.attrs["a"].reshape(-1)[take])
+    assert np.array_equal(P.closed, closed_)
+    assert (~P.closed).sum() > 0 and len(P) < s  # some paths were joined, some left open
+    # the key table is left all -1 for the next call
+    from lines3d.chain import _key_table
+    assert (_key_table(1) == -1).all()
