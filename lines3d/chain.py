@@ -51,11 +51,12 @@ class Polylines:
     def select(self, mask):
         """The polylines where ``mask`` (P,) is True."""
         idx = np.flatnonzero(mask)
-        counts = np.diff(self.offsets)[idx]
-        start = np.repeat(self.offsets[idx] - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
-        take = start + np.arange(int(counts.sum()))
-        return Polylines(self.points[take], np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
-                         {k: v[take] for k, v in self.attrs.items()}, self.closed[idx])
+        take, offsets = ranges(self.offsets, idx)
+        return self.take(take, offsets, self.closed[idx])
+
+    def take(self, points, offsets, closed):
+        """The polylines made of the points ``points`` (M,) int, split at ``offsets`` (p + 1,)."""
+        return Polylines(self.points[points], offsets, {k: v[points] for k, v in self.attrs.items()}, closed)
 
     @staticmethod
     def concatenate(parts):
@@ -68,6 +69,15 @@ class Polylines:
         return Polylines(np.concatenate([p.points for p in parts]), offsets.astype(np.int64),
                          {n: np.concatenate([p.attrs[n] for p in parts]) for n in sorted(names)},
                          np.concatenate([p.closed for p in parts]))
+
+
+def ranges(offsets, idx):
+    """The point indices of polylines ``idx`` (k,) int of ragged ``offsets`` (P + 1,), one after the
+    other, and their offsets (k + 1,): (take (M,) int64, offsets (k + 1,) int64)."""
+    counts = np.diff(offsets)[idx]
+    out = np.zeros(len(idx) + 1, np.int64)
+    np.cumsum(counts, out=out[1:])
+    return np.repeat(offsets[idx] - out[:-1], counts) + np.arange(out[-1]), out
 
 
 _TABLES = threading.local()

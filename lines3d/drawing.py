@@ -291,24 +291,30 @@ def _chained(name, kind, fields, mesh, opts) -> Polylines:
 
 
 def _layer(P: Polylines, camera, depth, opts) -> Layer:
-    from .strokes import densify, project, split_runs
+    from .chain import ranges
+    from .strokes import densify, project, run_pieces
 
     if not len(P):
         empty = dict(P.attrs, depth=np.zeros(0))
         return Layer(*(Polylines(P.points, P.offsets, dict(empty), P.closed) for _ in range(2)))
     P = densify(P, project(camera, P.points)[0], opts["sample_step"])
     pixels, z = project(camera, P.points)
-    P = Polylines(P.points, P.offsets, dict(P.attrs, depth=z, _x=pixels[:, 0], _y=pixels[:, 1]), P.closed)
+    P = Polylines(P.points, P.offsets, dict(P.attrs, depth=z), P.closed)
     if depth is None:  # everything counts as visible, except what lies behind the eye
-        pieces, label = split_runs(P, z > 0) if camera.perspective else (P, np.ones(len(P), bool))
-        pieces, label = pieces.select(label), np.ones(int(label.sum()), bool)
+        label = z > 0 if camera.perspective else np.ones(len(z), bool)
     else:
-        pieces, label = split_runs(P, depth.visible(P.points))
-    if len(pieces) and (opts["min_length"] > 0 or opts["min_strength"] > 0):
-        keep = pieces.lengths(np.stack([pieces.attrs["_x"], pieces.attrs["_y"]], axis=1)) >= opts["min_length"]
-        if "strength" in pieces.attrs and len(pieces.points):
-            peak = np.maximum.reduceat(pieces.attrs["strength"], pieces.offsets[:-1])
-            keep &= peak >= opts["min_strength"]
-        pieces, label = pieces.select(keep), label[keep]
-    del pieces.attrs["_x"], pieces.attrs["_y"]
-    return Layer(pieces.select(label), pieces.select(~label))
+        label = depth.visible(P.points)
+    # the pieces as point indices, gathered once, into the visible and the hidden layer
+    take, offsets, label, closed = run_pieces(P, label)
+    keep = label.copy() if depth is None else np.ones(len(label), bool)  # without a depth buffer, no hidden
+    if len(take) and opts["min_length"] > 0:
+        keep &= Polylines(pixels[take], offsets).lengths() >= opts["min_length"]
+    if len(take) and opts["min_strength"] > 0 and "strength" in P.attrs:
+        keep &= np.maximum.reduceat(P.attrs["strength"][take], offsets[:-1]) >= opts["min_strength"]
+
+    def layer(mask):
+        idx = np.flatnonzero(mask)
+        points, piece_offsets = ranges(offsets, idx)
+        return P.take(take[points], piece_offsets, closed[idx])
+
+    return Layer(layer(keep & label), layer(keep & ~label))

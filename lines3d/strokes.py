@@ -85,11 +85,20 @@ def split_runs(P: Polylines, label, min_run=2):
     a loop whose first and last runs carry the same label keeps them as one piece.
     Returns ``(pieces, piece_label)``: Polylines and (p,) bool.
     """
+    if len(P.points) == 0:
+        return P, np.zeros(0, bool)
+    take, offsets, lab, closed = run_pieces(P, label, min_run)
+    return P.take(take, offsets, closed), lab
+
+
+def run_pieces(P: Polylines, label, min_run=2):
+    """The pieces of :func:`split_runs` as indices into ``P.points``: (take (M,) int64, offsets (p + 1,)
+    int64, piece label (p,) bool, closed (p,) bool)."""
     from .kernels import compiled
 
     label = np.array(label, dtype=np.bool_).reshape(-1)
     if len(label) == 0:
-        return P, np.zeros(0, bool)
+        return np.zeros(0, np.int64), np.zeros(1, np.int64), np.zeros(0, bool), np.zeros(0, bool)
     kernels = compiled()
     offsets = np.ascontiguousarray(P.offsets, dtype=np.int64)
     closed = np.ascontiguousarray(P.closed, dtype=np.bool_)
@@ -98,4 +107,4 @@ def split_runs(P: Polylines, label, min_run=2):
     take, out_offsets = np.empty(count[1], np.int64), np.empty(count[0] + 1, np.int64)
     lab, out_closed = np.empty(count[0], np.bool_), np.empty(count[0], np.bool_)
     kernels["_runs_fill"](offsets, closed, label, take, out_offsets, lab, out_closed)
-    return Polylines(P.points[take], out_offsets, {k: v[take] for k, v in P.attrs.items()}, out_closed), lab
+    return take, out_offsets, lab, out_closed
