@@ -11,7 +11,9 @@ Kernels that use ``prange`` read it from their module's globals: define ``prange
 level (plain Python) and list the kernel under ``parallel``; ``prange`` is rebound to numba's. A
 parallel kernel is called from Python only; it runs serially when its first argument (the array it
 loops over, or the mesh's) has fewer than ``PARALLEL_MIN_SIZE`` elements, because waking the thread
-pool costs more than small meshes take (each iteration writes only its own outputs, so both give the same result).
+pool (10-20 us here) costs more than so few elements take (each iteration writes only its own outputs,
+so both give the same result). Kernels listed under ``always_parallel`` have no serial build: their
+work is not measured by their first argument (the rasterizer's includes the whole image).
 """
 from __future__ import annotations
 
@@ -20,8 +22,9 @@ import threading
 import types
 
 _LOCK = threading.Lock()
-#: Parallel kernels run serially below this many elements in their first argument.
-PARALLEL_MIN_SIZE = 200_000
+#: Parallel kernels run serially below this many elements in their first argument: about where a
+#: light loop (a few flops per element) breaks even with waking the pool, measured on 2 cores.
+PARALLEL_MIN_SIZE = 20_000
 
 
 class _BySize:
@@ -44,11 +47,11 @@ def _renamed(func, suffix):
     return copy
 
 
-def compile_kernels(namespace: dict, names, parallel=(), inline=()) -> dict:
+def compile_kernels(namespace: dict, names, parallel=(), inline=(), always_parallel=()) -> dict:
     """Replace ``namespace[name]`` for each name in ``names`` by its numba compilation, once.
 
-    parallel : names compiled with ``parallel=True``; inline : names inlined into their callers.
-    Returns ``namespace``.
+    parallel : names compiled with ``parallel=True`` (and a serial build for small inputs, unless also
+    in ``always_parallel``); inline : names inlined into their callers. Returns ``namespace``.
     """
     with _LOCK:
         if namespace.get("_COMPILED"):
@@ -57,7 +60,9 @@ def compile_kernels(namespace: dict, names, parallel=(), inline=()) -> dict:
             namespace["prange"] = _numba().prange
         for name in names:
             func = namespace[name]
-            if name in parallel:
+            if name in always_parallel:
+                namespace[name] = jit(func, parallel=True)
+            elif name in parallel:
                 namespace[name] = _BySize(jit(func, parallel=True), jit(_renamed(func, "_serial")))
             else:
                 namespace[name] = jit(func, inline=name in inline)

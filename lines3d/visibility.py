@@ -56,7 +56,8 @@ def _kernels():
     """Compile (or load from the disk cache) the numba kernels on first use."""
     from ._jit import compile_kernels
 
-    g = compile_kernels(globals(), _KERNEL_NAMES, parallel=_PARALLEL, inline=_INLINE)
+    g = compile_kernels(globals(), _KERNEL_NAMES, parallel=_PARALLEL, inline=_INLINE,
+                        always_parallel=("_rasterize", "_reach"))
     return g["_rasterize"], g["_visible"]
 
 
