@@ -38,15 +38,22 @@ class ViewFields:
         return scratch(self.mesh, name, shape, dtype)
 
     @cached_property
+    def _scalars(self):
+        """(4, ns) rows: SC strength, SC test, n.v, kr sin^2. Consecutive rows in the order the line
+        kinds stack them (attributes, then tests), so isolines passes them on without a copy."""
+        return self.work("scalars", (4, len(self.surface.vertices)))
+
+    @cached_property
     def _frame(self):
         """view (ns, 3), ndotv, u, w2, kr_sin2 (ns,) each, in one kernel pass."""
         from .kernels import compiled
 
         s, cam = self.surface, self.camera
         n = len(s.vertices)
-        view, ndotv = self.work("view", (n, 3)), self.work("ndotv", n)
+        view = self.work("view", (n, 3))
+        _, _, ndotv, kr = self._scalars
         c = self.curvature
-        u, w2, kr = self.work("u", n), self.work("w2", n), self.work("kr_sin2", n)
+        u, w2 = self.work("u", n), self.work("w2", n)
         compiled()["_frame_fields"](s.vertices, s.normals, c.e1, c.e2, c.k1, c.k2, cam.eye, cam.forward,
                                     cam.perspective, view, ndotv, u, w2, kr)
         return view, ndotv, u, w2, kr
@@ -103,19 +110,21 @@ class ViewFields:
         u, w2 = self.frame_view
         c = self.curvature
         fs2 = c.feature_size ** 2
-        test, strength = self.work("sc_test", len(u)), self.work("sc_strength", len(u))
+        strength, test = self._scalars[0], self._scalars[1]
         compiled()["_sc_fields"](c.k1, c.k2, c.C, u, w2, self.ndotv, self.options["sc_threshold"] / fs2,
                                  SC_FADE / fs2, test, strength)
         return test, strength
 
     @cached_property
     def view_curvature(self):
-        """(q1, t1): largest singular value (ns,) of Q = S P^-1 and its surface direction (ns, 3).
+        """(q1, t1, stretch, test, strength): largest singular value q1 (ns,) of Q = S P^-1 and its
+        surface direction t1 (ns, 3), with the apparent ridge test and strength (each (ns,)).
 
         Judd et al. 2007: P^-1 = I + (sec(theta) - 1) w w^T with unit tangent w. The
         right singular vector s1 is a screen direction; the surface moves along P^-1 s1,
-        which t1 is the unit vector of. Also returns the stretch |P^-1 s1| (ns,), so a
-        surface derivative along t1 times the stretch is the derivative per screen length.
+        which t1 is the unit vector of. The stretch |P^-1 s1| makes a surface derivative along t1
+        a derivative per screen length. test = q1^2 - ar_threshold / fs^2 (> 0 where it holds);
+        strength = 1 - (ar_threshold / fs^2) / q1^2 there, else 0.
         """
         from .kernels import compiled
 
@@ -123,8 +132,11 @@ class ViewFields:
         u, w2 = self.frame_view
         n = len(u)
         q1, t1, stretch = self.work("q1", n), self.work("t1", (n, 3)), self.work("stretch", n)
-        compiled()["_view_curvature"](c.k1, c.k2, c.e1, c.e2, u, w2, self.ndotv, q1, t1, stretch)
-        return q1, t1, stretch
+        strength, test = self.work("ar_rows", (2, n))  # rows in the order apparent ridges stack them
+        threshold = self.options["ar_threshold"] / c.feature_size ** 2
+        compiled()["_view_curvature"](c.k1, c.k2, c.e1, c.e2, u, w2, self.ndotv, float(threshold), q1, t1, stretch,
+                                      test, strength)
+        return q1, t1, stretch, test, strength
 
     def directional_gradient(self, f, direction, where):
         """(ns,) grad f . direction at the smooth vertices where ``where`` (ns,) bool, 0 elsewhere.
@@ -142,15 +154,6 @@ class ViewFields:
         k["_face_gradients"](s.vertices, s.faces, np.ascontiguousarray(f, dtype=np.float64), where, G)
         k["_directional_gradient"](G, np.ascontiguousarray(direction, dtype=np.float64), offsets, faces, where,
                                    out)
-        return out
-
-    def corners_of(self, faces):
-        """(ns,) bool: the smooth vertices that are a corner of a face where ``faces`` (m,) bool."""
-        from .kernels import compiled
-
-        out = self.work("corners", len(self.surface.vertices), bool)
-        out[:] = False
-        compiled()["_mark_corners"](self.surface.faces, np.ascontiguousarray(faces, dtype=bool), out)
         return out
 
     @property

@@ -67,28 +67,53 @@ class _Work:
 _WORK = _Work()
 
 
+def _stacked(arrays):
+    """The arrays (k of (n,) float64) as one (k, n) view, when they lie back to back in one buffer
+    (consecutive rows of one C-contiguous array, in order), else None."""
+    first = arrays[0] if arrays else None
+    if not (isinstance(first, np.ndarray) and first.base is not None):
+        return None
+    start = first.__array_interface__["data"][0]
+    for r, a in enumerate(arrays):
+        if not (isinstance(a, np.ndarray) and a.base is first.base and a.ndim == 1 and a.shape == first.shape
+                and a.dtype == np.float64 and a.flags.c_contiguous
+                and a.__array_interface__["data"][0] == start + r * a.nbytes):
+            return None
+    # writeable like the scratch copy, so the kernels see one array type (one compiled signature)
+    return np.lib.stride_tricks.as_strided(first, (len(arrays), len(first)), (first.nbytes, first.itemsize))
+
+
 def _rows(arrays, n, name):
-    """(k, n) float64 stack of k per-vertex arrays (n,), one row each, in a scratch array ``name``."""
+    """(k, n) float64 stack of k per-vertex arrays (n,), one row each: the arrays' own block when they
+    are consecutive rows of one (see :func:`_stacked`), else a copy in a scratch array ``name``."""
     from .workspace import scratch
 
+    stacked = _stacked(arrays)
+    if stacked is not None and stacked.shape[1] == n:
+        return stacked
     out = scratch(_WORK, name, (len(arrays), n))
     for r, a in enumerate(arrays):
         out[r] = a
     return out
 
 
-def candidate_faces(faces, f=None, g=None, all_positive=False, out=None):
+def candidate_faces(faces, f=None, g=None, all_positive=False, out=None, corners=None):
     """(m,) bool, in one pass over the faces: f changes sign over the face (or, with
     ``all_positive``, f > 0 at all three corners; no condition when f is None), and each test
     in ``g`` (one (n,) array or a sequence of them) is > 0 at one corner at least. Written to
-    ``out`` (m,) bool when given."""
+    ``out`` (m,) bool when given. ``corners`` (n,) bool, when given, is set True at the corners of
+    those faces and False elsewhere."""
     from .kernels import compiled
 
     tests = _tests(g)
     n = len(f) if f is not None else (len(tests[0]) if tests else 0)
     out = np.empty(len(faces), bool) if out is None else out
+    if corners is None:
+        corners = np.zeros(0, bool)
+    else:
+        corners[:] = False
     compiled()["_faces_where"](faces, np.zeros(0) if f is None else np.ascontiguousarray(f, dtype=np.float64),
-                               _rows(tests, n, "candidate_tests"), bool(all_positive), out)
+                               _rows(tests, n, "candidate_tests"), bool(all_positive), out, corners)
     return out
 
 

@@ -10,7 +10,7 @@ import numpy as np
 from ._jit import compile_kernels
 
 _NAMES = ("_lengths", "_pair_ends", "_walk", "_runs_count", "_runs_fill", "_clip", "_zero_segments", "_extrema_edge", "_extrema_count", "_extrema", "_faces_where", "_frame_fields",
-          "_sc_fields", "_view_curvature", "_mark_corners", "_face_gradients", "_directional_gradient",
+          "_sc_fields", "_view_curvature", "_face_gradients", "_directional_gradient",
           "_densify_count", "_densify", "_project_points")
 _PARALLEL = ("_zero_segments", "_project_points", "_extrema_count", "_extrema", "_faces_where", "_frame_fields", "_sc_fields",
              "_view_curvature", "_face_gradients", "_directional_gradient", "_densify_count", "_densify")
@@ -190,15 +190,6 @@ def _walk(partner, s):
     return order, starts[:paths + 1].copy(), closed[:paths].copy()
 
 
-def _mark_corners(F, faces, out):
-    """out[v] = True for each corner v of the faces where faces (m,) is True (out comes zeroed)."""
-    for t in range(F.shape[0]):
-        if faces[t]:
-            out[F[t, 0]] = True
-            out[F[t, 1]] = True
-            out[F[t, 2]] = True
-
-
 def _face_gradients(V, F, f, mark, G):
     """G[t] = (grad f * A, A) of the linear interpolant of f on face t, A its double area, for the
     faces with a marked corner (zeros elsewhere). G : (m, 4) out."""
@@ -315,13 +306,16 @@ def _extrema(V, F, FE, slope, D, flat, A, tests, faces, start, out_pts, out_keys
             keep[s + k] = _clip(out_pts, out_attr, out_keys, s + k, tests)
 
 
-def _faces_where(F, f, G, need_all_positive, out):
+def _faces_where(F, f, G, need_all_positive, out, corners):
     """Candidate faces, in one pass: out[t] is True where
 
     - f changes sign over face t (f >= 0 counts as positive), or, with ``need_all_positive``,
       f > 0 at all three corners (f of length 0: no condition); and
     - every test row of G (k, n) is > 0 at one corner at least.
+
+    corners (n,) bool, zeroed, or of length 0 (not wanted): set True at the candidates' corners.
     """
+    mark = corners.shape[0] > 0
     has_f = f.shape[0] > 0
     for t in prange(F.shape[0]):
         a, b, c = F[t, 0], F[t, 1], F[t, 2]
@@ -337,6 +331,10 @@ def _faces_where(F, f, G, need_all_positive, out):
                 break
             ok = G[j, a] > 0 or G[j, b] > 0 or G[j, c] > 0
         out[t] = ok
+        if ok and mark:  # threads may set the same corner: all write True
+            corners[a] = True
+            corners[b] = True
+            corners[c] = True
 
 
 def _clip(pts, vals, keys, s, tests):
@@ -475,9 +473,10 @@ def _densify(A, start, pieces, out):
                 out[s + j, c] = A[i, c] + t * (A[i + 1, c] - A[i, c])
 
 
-def _view_curvature(k1, k2, e1, e2, u, w2, ndotv, q1, t1, stretch):
+def _view_curvature(k1, k2, e1, e2, u, w2, ndotv, threshold, q1, t1, stretch, test, strength):
     """Judd et al. 2007 per vertex: q1 = largest singular value of Q = S P^-1, the unit surface
-    direction t1 of P^-1 s1 (s1 its right singular vector) and the stretch |P^-1 s1|.
+    direction t1 of P^-1 s1 (s1 its right singular vector) and the stretch |P^-1 s1|; the apparent
+    ridge test q1^2 - threshold and strength 1 - threshold / q1^2 where the test holds (else 0).
 
     In the principal frame with unit tangent view w = (wu, wv): P^-1 = I + (sec - 1) w w^T.
     """
@@ -506,7 +505,11 @@ def _view_curvature(k1, k2, e1, e2, u, w2, ndotv, q1, t1, stretch):
         ws = sx * wu + sy * wv
         px, py = sx + g * ws * wu, sy + g * ws * wv
         st = np.sqrt(px * px + py * py)
-        q1[i] = np.sqrt(lam)
+        q = np.sqrt(lam)
+        q1[i] = q
         stretch[i] = st
+        q2 = q * q
+        test[i] = q2 - threshold
+        strength[i] = 1.0 - threshold / q2 if q2 > threshold else 0.0
         for c in range(3):
             t1[i, c] = (px * e1[i, c] + py * e2[i, c]) / st

@@ -266,3 +266,16 @@ def test_chain_matches_the_sort_based_pairing(seed):
     # the key table is left all -1 for the next call
     from lines3d.chain import _key_table
     assert (_key_table(1) == -1).all()
+
+
+def test_rows_passes_consecutive_rows_through_and_copies_the_rest():
+    """isolines stacks per-vertex fields for its kernels; fields that already are consecutive rows of
+    one block go through as that block (no copy), anything else is copied, in the order given."""
+    from lines3d.isolines import _rows
+
+    block = np.arange(12.0).reshape(4, 3)
+    same = _rows([block[1], block[2]], 3, "t")
+    assert np.shares_memory(same, block) and np.array_equal(same, block[1:3])
+    for arrays in ([block[2], block[1]], [block[0], block[2]], [block[1], np.ones(3)], [block[:, 0]]):
+        out = _rows(arrays, len(arrays[0]), "t")
+        assert not np.shares_memory(out, block) and np.array_equal(out, np.stack(arrays))

@@ -59,21 +59,13 @@ def apparent_ridges(fields):
     times the foreshortening stretch); kept where q1^2 > ar_threshold / fs^2.
     No back-face culling.
     """
-    s, c = fields.surface, fields.curvature
-    q1, t1, stretch = fields.view_curvature
-    threshold = fields.options["ar_threshold"] / c.feature_size ** 2
-    n = len(q1)
-    q2 = np.multiply(q1, q1, out=fields.work("ar_q2", n))
-    test = np.subtract(q2, threshold, out=fields.work("ar_test", n))
+    s = fields.surface
+    q1, t1, stretch, test, strength = fields.view_curvature
     # only faces where the test holds at a corner can keep a segment: the derivative is needed at
     # their corners only
-    ok = candidate_faces(s.faces, g=test, out=fields.work("ar_faces", len(s.faces), bool))
-    dq1 = fields.directional_gradient(q1, t1, fields.corners_of(ok))
+    corners = fields.work("ar_corners", len(q1), bool)
+    ok = candidate_faces(s.faces, g=test, out=fields.work("ar_faces", len(s.faces), bool), corners=corners)
+    dq1 = fields.directional_gradient(q1, t1, corners)
     dq1 *= stretch
-    # (q2 - t) / q2 where q2 > t, else 0 (also for q2 = t = 0: ar_threshold 0 on a flat vertex)
-    strength = fields.work("ar_strength", n)
-    strength[:] = 1.0
-    np.divide(threshold, q2, out=strength, where=q2 > threshold)
-    np.subtract(1.0, strength, out=strength)
     return extrema_crossings(s.vertices, s.faces, s.face_edges, dq1, t1, g=test,
                              attrs={"strength": strength}, face_mask=ok)
