@@ -164,7 +164,7 @@ def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, c
                grads):
     """Rasterize faces (m, 3) over world points (n, 3) into depth and slope (both (h, w)).
 
-    ``depth`` must come filled with 0 (perspective) or -inf (orthographic) and ``slope`` with 0.
+    Every pixel of ``depth`` and ``slope`` is written (they may come uninitialized).
     view (n, 3), vs (n, 4), keys and grads (CHUNKS, h, w) are work arrays (any content).
     The faces are drawn in CHUNKS parallel chunks, each into its own buffer; the buffers are merged
     in chunk order, a later chunk winning only where strictly nearer, as one pass would.
@@ -190,7 +190,7 @@ def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, c
     height, width = depth.shape
     m = faces.shape[0]
     for c in prange(CHUNKS):
-        keys[c] = depth[0, 0]  # the empty key: 0 (perspective) or -inf (orthographic)
+        keys[c] = 0.0 if perspective else -np.inf  # the empty key
         grads[c] = 0.0
         _rasterize_range(vs, view, faces, c * m // CHUNKS, (c + 1) * m // CHUNKS, near, perspective, focal, cx,
                          cy, keys[c], grads[c])
@@ -206,6 +206,7 @@ def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, c
                     slope[i, j] = g * depth[i, j] ** 2  # |dz| = z^2 |d(1/z)|
                 else:
                     depth[i, j] = np.inf
+                    slope[i, j] = 0.0
             else:
                 depth[i, j] = -a
                 slope[i, j] = g
@@ -230,31 +231,32 @@ def _visible(points, eye, rot, near, perspective, focal, cx, cy, reach, out):
         out[k] = z <= reach[int(v), int(u)]
 
 
-def _reach(depth, slope, perspective, slope_factor, unit, radius, out):
+def _reach(depth, slope, perspective, slope_factor, unit, radius, rows, out):
     """out = max over the (2 radius + 1)^2 neighbourhood, clipped to the image, of
     depth + slope_factor * slope + unit * footprint (+inf at empty pixels), footprint = depth
-    (perspective) or 1 (orthographic). Separable: rows, then columns."""
+    (perspective) or 1 (orthographic). Separable: the row maxima go to ``rows`` (h, w) (a work
+    array), their column maxima to ``out``. Every inner loop runs along a row (vectorized)."""
     height, width = depth.shape
-    tmp = np.empty((height, width))
     for i in prange(height):
+        biased = np.empty(width)
         for j in range(width):
             d = depth[i, j]
-            tmp[i, j] = d + slope_factor * slope[i, j] + unit * (d if perspective else 1.0) if d < np.inf \
-                else np.inf
-        for j in range(width):  # row max, written to out
-            m = tmp[i, j]
-            for k in range(max(j - radius, 0), min(j + radius, width - 1) + 1):
-                m = max(m, tmp[i, k])
-            out[i, j] = m
-    for i in prange(height):  # column max of the row maxima, back into tmp
+            b = d + slope_factor * slope[i, j] + unit * (d if perspective else 1.0)
+            biased[j] = b if d < np.inf else np.inf
         for j in range(width):
-            m = out[i, j]
-            for k in range(max(i - radius, 0), min(i + radius, height - 1) + 1):
-                m = max(m, out[k, j])
-            tmp[i, j] = m
+            rows[i, j] = biased[j]
+        for o in range(1, min(radius, width - 1) + 1):
+            for j in range(width - o):
+                rows[i, j] = max(rows[i, j], biased[j + o])
+            for j in range(o, width):
+                rows[i, j] = max(rows[i, j], biased[j - o])
     for i in prange(height):
+        lo, hi = max(i - radius, 0), min(i + radius, height - 1)
         for j in range(width):
-            out[i, j] = tmp[i, j]
+            out[i, j] = rows[lo, j]
+        for k in range(lo + 1, hi + 1):
+            for j in range(width):
+                out[i, j] = max(out[i, j], rows[k, j])
 
 
 def _as_points(points, name="points"):
@@ -331,6 +333,7 @@ class DepthBuffer:
         self.slope = slope
         self.near = float(near)
         self._reach = None
+        self._owner = None  # whose scratch arrays reach() may use (lines3d.workspace)
         self.depth.flags.writeable = False
         self.slope.flags.writeable = False
 
@@ -374,15 +377,16 @@ class DepthBuffer:
         from .workspace import scratch
 
         shape = (camera.height, camera.width)
-        depth = np.full(shape, 0.0 if camera.perspective else -np.inf)
-        slope = np.zeros(shape)
+        depth, slope = np.empty(shape), np.empty(shape)
         work = [((len(V), 3), "raster_view"), ((len(V), 4), "raster_vs"), ((CHUNKS,) + shape, "raster_keys"),
                 ((CHUNKS,) + shape, "raster_grads")]
         arrays = [np.empty(s) if owner is None else scratch(owner, name, s) for s, name in work]
         rasterize, _ = _kernels()
         near = rasterize(V, F, camera.eye, camera.rotation, NEAR_FRACTION, camera.perspective,
                          float(camera.focal), 0.5 * camera.width, 0.5 * camera.height, depth, slope, *arrays)
-        return cls(camera, depth, slope, near)
+        out = cls(camera, depth, slope, near)
+        out._owner = owner
+        return out
 
     def project(self, points):
         """World points -> pixel coordinates and view depth.
@@ -497,10 +501,14 @@ class DepthBuffer:
         params = (int(radius), float(slope_factor), float(units))
         if self._reach is not None and self._reach[0] == params:
             return self._reach[1]
+        from .workspace import scratch
+
         unit = params[2] * UNIT_PIXELS / float(self.camera.focal)  # world units at depth 1, or flat
         out = np.empty_like(self.depth)
         _kernels()
-        _reach(self.depth, self.slope, self.camera.perspective, params[1], unit, params[0], out)
+        _reach(self.depth, self.slope, self.camera.perspective, params[1], unit, params[0],
+               np.empty_like(self.depth) if self._owner is None else scratch(self._owner, "reach_rows", out.shape),
+               out)
         out.flags.writeable = False
         self._reach = (params, out)
         return out

@@ -361,3 +361,26 @@ def test_import_does_not_load_numba():
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root, check=True)
     assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+@pytest.mark.parametrize("radius", [0, 1, 2, 40])
+def test_reach_is_the_neighbourhood_max_of_the_biased_depth(projection, radius):
+    """reach() against a direct max over each pixel's (2r + 1)^2 square clipped to the image, with
+    empty (+inf) pixels, on a small odd-sized buffer (radius 40 spans it)."""
+    rng = np.random.default_rng(radius)
+    extra = {"view_height": 3.0} if projection == "orthographic" else {}
+    cam = Camera(eye=(0, 0, 5), width=37, height=23, projection=projection, **extra)
+    depth = rng.uniform(1.0, 9.0, (23, 37))
+    depth[rng.random(depth.shape) < 0.2] = np.inf
+    slope = np.where(np.isfinite(depth), rng.uniform(0, 0.5, depth.shape), 0.0)
+    buf = DepthBuffer(cam, depth, slope, near=0.0)
+    sf, units = 1.5, 2.0
+    unit = units * 1e-3 / float(cam.focal)
+    biased = depth + sf * slope + unit * (depth if cam.perspective else 1.0)
+    biased[~np.isfinite(depth)] = np.inf
+    want = np.empty_like(depth)
+    for i in range(23):
+        for j in range(37):
+            want[i, j] = biased[max(i - radius, 0):i + radius + 1, max(j - radius, 0):j + radius + 1].max()
+    np.testing.assert_array_equal(buf.reach(radius, slope_factor=sf, units=units), want)
