@@ -543,6 +543,28 @@ class Mesh:
         """(e,) bool: edges with exactly one face."""
         return self.edge_face_count == 1
 
+    def solid(self):
+        """True when the mesh bounds solids with outward faces: every edge has two faces wound
+        oppositely (closed, manifold, coherently oriented) and each connected component's signed
+        volume is positive. Seen from outside all of them, the nearest surface on any ray is then a
+        front face, so a depth buffer may skip back faces. Cached, on disk too (one value)."""
+        if "solid" not in self._cache:
+            got = self._stored("solid", lambda: {"solid": np.array([int(self._is_solid())])}, {"solid": ((1,), 2)})
+            self._cache["solid"] = bool(got["solid"][0])
+        return self._cache["solid"]
+
+    def _is_solid(self):
+        from .meshkernels import compiled
+
+        m = len(self.faces)
+        if m == 0 or not ((self.edge_face_count == 2).all() and self._topology[4].all()):
+            return False
+        label, ncomp = _numbered(_component_roots(self.edge_faces[:, 0], self.edge_faces[:, 1], m))
+        volume, scale = np.empty(ncomp), np.empty(ncomp)
+        compiled()["_component_volumes"](self.vertices, np.ascontiguousarray(self.faces, dtype=np.int64), label,
+                                         np.zeros(m, bool), ncomp, volume, scale)
+        return bool((volume > 1e-9 * scale).all())
+
     def feature_edges(self, crease_angle):
         """The crease and boundary edges at ``crease_angle`` degrees (cached, on disk too), so that
         drawing them and the contours along creases does not need the whole edge topology."""

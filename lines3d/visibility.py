@@ -73,12 +73,16 @@ def _canonical(ax, ay, bx, by):
     return bx, by, ax, ay, -1.0
 
 
-def _triangle(x0, y0, a0, x1, y1, a1, x2, y2, a2, key, grad):
+def _triangle(x0, y0, a0, x1, y1, a1, x2, y2, a2, key, grad, cull):
     """Draw one screen triangle with per-vertex key ``a`` (1/z or -z; larger is nearer) into ``key``.
 
-    Where it wins a pixel it writes ``grad[i, j] = |grad a|`` (per pixel).
+    Where it wins a pixel it writes ``grad[i, j] = |grad a|`` (per pixel). With ``cull``, a back
+    face (positive signed area: clockwise on screen, x right and y down) is not drawn.
     """
     height, width = key.shape
+    area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
+    if cull and area > 0.0:
+        return
     # pixel centres j + 0.5 inside the bounding box, clamped to the image (in float: no int overflow)
     jlo = max(np.ceil(min(x0, x1, x2) - 0.5), 0.0)
     jhi = min(np.floor(max(x0, x1, x2) - 0.5), width - 1.0)
@@ -88,7 +92,6 @@ def _triangle(x0, y0, a0, x1, y1, a1, x2, y2, a2, key, grad):
     ihi = min(np.floor(max(y0, y1, y2) - 0.5), height - 1.0)
     if not ilo <= ihi:
         return
-    area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
     if not (abs(area) > 0.0 and abs(area) < np.inf):
         return  # zero-area, NaN or overflowing triangle
     orient = 1.0 if area > 0.0 else -1.0
@@ -122,8 +125,9 @@ def _triangle(x0, y0, a0, x1, y1, a1, x2, y2, a2, key, grad):
             grad[i, j] = g
 
 
-def _rasterize_range(vs, view, faces, t0, t1, near, perspective, focal, cx, cy, key, grad):
-    """Draw faces[t0:t1] into the max-buffer key (1/z or -z) and its slope buffer grad.
+def _rasterize_range(vs, view, faces, t0, t1, near, perspective, focal, cx, cy, key, grad, cull):
+    """Draw faces[t0:t1] into the max-buffer key (1/z or -z) and its slope buffer grad; with ``cull``,
+    the front faces only (see :func:`_triangle`).
 
     vs : (n, 4) screen x, screen y, key, 1 if usable as is (finite and z >= near); view : (n, 3).
     """
@@ -133,7 +137,7 @@ def _rasterize_range(vs, view, faces, t0, t1, near, perspective, focal, cx, cy, 
         inside = vs[a, 3] + vs[b, 3] + vs[c, 3]  # NaN if a vertex is not finite
         if inside == 3.0:
             _triangle(vs[a, 0], vs[a, 1], vs[a, 2], vs[b, 0], vs[b, 1], vs[b, 2], vs[c, 0], vs[c, 1], vs[c, 2],
-                      key, grad)
+                      key, grad, cull)
             continue
         if not (inside > 0.0) or a == b or b == c or c == a:
             continue  # wholly behind the near plane, not finite, or degenerate
@@ -157,30 +161,37 @@ def _rasterize_range(vs, view, faces, t0, t1, near, perspective, focal, cx, cy, 
                 m += 1
         for k in range(1, m - 1):
             _triangle(poly[0, 0], poly[0, 1], poly[0, 2], poly[k, 0], poly[k, 1], poly[k, 2],
-                      poly[k + 1, 0], poly[k + 1, 1], poly[k + 1, 2], key, grad)
+                      poly[k + 1, 0], poly[k + 1, 1], poly[k + 1, 2], key, grad, False)
 
 
-def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, cy, depth, slope, view, vs, keys,
-               grads):
+def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, cy, solid, depth, slope, view, vs,
+               keys, grads):
     """Rasterize faces (m, 3) over world points (n, 3) into depth and slope (both (h, w)).
 
     Every pixel of ``depth`` and ``slope`` is written (they may come uninitialized).
+    ``solid``: the mesh is closed and outward (:meth:`lines3d.mesh.Mesh.solid`); back faces are
+    then skipped when every point is finite and beyond the near plane, which puts the eye outside
+    every component, so that the nearest surface on every ray is a front face.
     view (n, 3), vs (n, 4), keys and grads (CHUNKS, h, w) are work arrays (any content).
     The faces are drawn in CHUNKS parallel chunks, each into its own buffer; the buffers are merged
     in chunk order, a later chunk winning only where strictly nearer, as one pass would.
-    Returns the near plane used.
+    Returns (the near plane used, whether back faces were skipped).
     """
     n = points.shape[0]
     for v in prange(n):
         px, py, pz = points[v, 0] - eye[0], points[v, 1] - eye[1], points[v, 2] - eye[2]
         for k in range(3):
             view[v, k] = rot[k, 0] * px + rot[k, 1] * py + rot[k, 2] * pz
-    near = 0.0
+    near, lowest = 0.0, np.inf
+    for v in range(n):
+        z = view[v, 2]
+        if perspective and z < np.inf:
+            near = max(near, z)
+        lowest = min(lowest, z) if np.isfinite(z) and np.isfinite(view[v, 0]) and np.isfinite(view[v, 1]) \
+            else -np.inf
     if perspective:
-        for v in range(n):
-            if view[v, 2] < np.inf:
-                near = max(near, view[v, 2])
         near = near_fraction * near if near > 0.0 else np.inf  # nothing in front: draw nothing
+    cull = solid and lowest >= near and near < np.inf
     for v in prange(n):  # vs: screen x, screen y, key, 1 if usable as is (finite and z >= near)
         x, y, z = view[v, 0], view[v, 1], view[v, 2]
         vs[v, 0], vs[v, 1] = _project(x, y, z, perspective, focal, cx, cy)
@@ -193,7 +204,7 @@ def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, c
         keys[c] = 0.0 if perspective else -np.inf  # the empty key
         grads[c] = 0.0
         _rasterize_range(vs, view, faces, c * m // CHUNKS, (c + 1) * m // CHUNKS, near, perspective, focal, cx,
-                         cy, keys[c], grads[c])
+                         cy, keys[c], grads[c], cull)
     for i in prange(height):
         for j in range(width):
             a, g = keys[0, i, j], grads[0, i, j]
@@ -210,7 +221,7 @@ def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, c
             else:
                 depth[i, j] = -a
                 slope[i, j] = g
-    return near
+    return near, cull
 
 
 def _visible(points, eye, rot, near, perspective, focal, cx, cy, reach, out):
@@ -310,6 +321,9 @@ class DepthBuffer:
         Read-only.
     near : float
         Near plane depth used for clipping (0 for orthographic cameras).
+    culled : bool
+        Whether back faces were skipped (:meth:`of_mesh` of a solid mesh wholly beyond the near
+        plane; the buffer is the same either way).
 
     Example
     -------
@@ -334,6 +348,7 @@ class DepthBuffer:
         self.near = float(near)
         self._reach = None
         self._owner = None  # whose scratch arrays reach() may use (lines3d.workspace)
+        self.culled = False
         self.depth.flags.writeable = False
         self.slope.flags.writeable = False
 
@@ -366,13 +381,15 @@ class DepthBuffer:
 
     @classmethod
     def of_mesh(cls, camera, mesh):
-        """Rasterize a :class:`~lines3d.mesh.Mesh` (validated already, so not checked again)."""
+        """Rasterize a :class:`~lines3d.mesh.Mesh` (validated already, so not checked again). Back faces
+        are skipped where that cannot change the buffer (a closed outward mesh, :meth:`Mesh.solid`,
+        wholly beyond the near plane)."""
         _check_camera(camera)
         return cls._rasterized(camera, np.ascontiguousarray(mesh.vertices, dtype=np.float64),
-                               np.ascontiguousarray(mesh.faces, dtype=np.int64), owner=mesh)
+                               np.ascontiguousarray(mesh.faces, dtype=np.int64), owner=mesh, solid=mesh.solid())
 
     @classmethod
-    def _rasterized(cls, camera, V, F, owner=None):
+    def _rasterized(cls, camera, V, F, owner=None, solid=False):
         """Rasterize; work arrays come from ``owner``'s scratch arrays when given (lines3d.workspace)."""
         from .workspace import scratch
 
@@ -382,10 +399,11 @@ class DepthBuffer:
                 ((CHUNKS,) + shape, "raster_grads")]
         arrays = [np.empty(s) if owner is None else scratch(owner, name, s) for s, name in work]
         rasterize, _ = _kernels()
-        near = rasterize(V, F, camera.eye, camera.rotation, NEAR_FRACTION, camera.perspective,
-                         float(camera.focal), 0.5 * camera.width, 0.5 * camera.height, depth, slope, *arrays)
+        near, culled = rasterize(V, F, camera.eye, camera.rotation, NEAR_FRACTION, camera.perspective,
+                         float(camera.focal), 0.5 * camera.width, 0.5 * camera.height, bool(solid), depth, slope,
+                         *arrays)
         out = cls(camera, depth, slope, near)
-        out._owner = owner
+        out._owner, out.culled = owner, bool(culled)
         return out
 
     def project(self, points):

@@ -10,10 +10,10 @@ from lines3d.errors import CameraError, Lines3dError, MeshError, OptionError
 from lines3d.visibility import DepthBuffer, depth_buffer
 
 try:
-    from meshes import cube, grid_faces, mean_edge_length, perturb, rotation, sphere
+    from meshes import cube, flip_faces, grid_faces, mean_edge_length, perturb, rotation, sphere, torus, with_holes
 except ImportError:  # until the lead adds a conftest
     sys.path.insert(0, os.path.dirname(__file__))
-    from meshes import cube, grid_faces, mean_edge_length, perturb, rotation, sphere
+    from meshes import cube, flip_faces, grid_faces, mean_edge_length, perturb, rotation, sphere, torus, with_holes
 
 W, H = 800, 600
 
@@ -384,3 +384,63 @@ def test_reach_is_the_neighbourhood_max_of_the_biased_depth(projection, radius):
         for j in range(37):
             want[i, j] = biased[max(i - radius, 0):i + radius + 1, max(j - radius, 0):j + radius + 1].max()
     np.testing.assert_array_equal(buf.reach(radius, slope_factor=sf, units=units), want)
+
+
+# --------------------------------------------------------------------------- back-face culling
+def _mesh(V, F):
+    from lines3d.mesh import Mesh
+
+    return Mesh(V, F)  # as given: not repaired, so a flipped or holed mesh stays so
+
+
+def test_solid_meshes():
+    """Mesh.solid: closed, manifold, coherently wound and outward components only."""
+    V, F = sphere(1.0, 3)
+    assert _mesh(V, F).solid()
+    W, G = torus()
+    two = np.concatenate([V, W + [0.8, 0, 0]]), np.concatenate([F, G + len(V)])  # interpenetrating
+    assert _mesh(*two).solid()
+    assert not _mesh(V, F[:, ::-1]).solid(), "inward faces"
+    assert not _mesh(*with_holes(V, F, [[0, 0, 1.0]], 0.3)).solid(), "a hole"
+    flipped, _ = flip_faces(F, 0.1)
+    assert not _mesh(V, flipped).solid(), "incoherent winding"
+    fin = np.concatenate([V, [[0, 0, 3.0]]]), np.concatenate([F, [[F[0, 0], F[0, 1], len(V)]]])
+    assert not _mesh(*fin).solid(), "an edge with three faces"
+
+
+@pytest.mark.parametrize("projection", ["perspective", "orthographic"])
+def test_culling_back_faces_of_a_solid_changes_nothing(projection):
+    """of_mesh skips the back faces of a solid mesh seen from outside: the buffer is bitwise the one
+    drawn with every face (here two interpenetrating solids, a jittered sphere and a torus)."""
+    V, F, _ = jittered_sphere((0, 0, 0), 1.0, 4, 3)
+    W, G = torus(0.9, 0.35, 90, 36)
+    W = W @ rotation(4).T + [0.6, 0.2, 0]
+    mesh = _mesh(np.concatenate([V, W]), np.concatenate([F, G + len(V)]))
+    assert mesh.solid()
+    extra = {"view_height": 4.0} if projection == "orthographic" else {}
+    for direction in [(0.45, 0.35, 1.0), (-1, 0.2, -0.3), (0, 1, 0.01)]:
+        d = np.asarray(direction, float)
+        cam = Camera(3.5 * d / np.linalg.norm(d), (0, 0, 0), width=200, height=150, projection=projection, **extra)
+        culled = DepthBuffer.of_mesh(cam, mesh)
+        full = DepthBuffer.render(cam, mesh.vertices, mesh.faces)
+        assert culled.culled and not full.culled
+        assert np.isfinite(full.depth).sum() > 5000
+        np.testing.assert_array_equal(culled.depth, full.depth)
+        np.testing.assert_array_equal(culled.slope, full.slope)
+
+
+def test_no_culling_where_back_faces_can_be_nearest():
+    """Back faces are drawn when they can be the nearest surface: an open mesh looked into through its
+    hole, inward faces, and an eye inside a solid or with the mesh reaching behind the near plane."""
+    V, F = sphere(1.0, 4)
+    cam = Camera((0, 0, 3.0), (0, 0, 0), width=120, height=90)
+    holed = _mesh(*with_holes(V, F, [[0, 0, 1.0]], 0.5))  # looking in through the hole
+    buf = DepthBuffer.of_mesh(cam, holed)
+    centre = buf.depth[45, 60]
+    assert not buf.culled and abs(centre - 4.0) < 0.02, "the far inside wall, a back face, is seen"
+    for mesh, camera in [(_mesh(V, F[:, ::-1]), cam),  # inward
+                         (_mesh(V, F), Camera((0.1, 0.2, 0.3), (0, 0, -1), width=120, height=90)),  # inside
+                         (_mesh(V, F), Camera((0, 0, 1.2), (1, 0, 1.2), width=120, height=90))]:  # across the eye plane
+        buf = DepthBuffer.of_mesh(camera, mesh)
+        assert not buf.culled
+        np.testing.assert_array_equal(buf.depth, DepthBuffer.render(camera, mesh.vertices, mesh.faces).depth)
