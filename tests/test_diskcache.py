@@ -302,10 +302,10 @@ def test_cli_uses_the_cache_unless_told_not_to(tmp_path):
     plain = draw("--no-cache")
     assert entries(tmp_path / "default") == []
     assert draw() == plain
-    # the parsed file, repair, edges, dihedral angles, smooth surface, curvature, feature edges
-    assert len(entries(tmp_path / "default")) == 7
+    # the parsed file, repair, edges, dihedral angles, smooth surface, curvature, feature edges, solid
+    assert len(entries(tmp_path / "default")) == 8
     assert draw() == plain  # from the cache: the same bytes
-    assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 7
+    assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 8
 
 
 def test_edge_lines_from_the_cache_need_no_edge_topology(tmp_path):
