@@ -286,7 +286,7 @@ def _read(path):
         end = start + info.file_size
         if end > len(mm) or zlib.crc32(memoryview(mm)[start:end]) != info.CRC:
             raise ValueError(f"member {info.filename} is truncated or corrupt")
-        fp = io.BytesIO(mm[start:min(end, start + 1 << 17)])
+        fp = io.BytesIO(mm[start:min(end, start + (1 << 17))])  # the header only
         version = np.lib.format.read_magic(fp)
         read_header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
         shape, fortran, dtype = read_header(fp)
