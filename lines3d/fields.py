@@ -45,28 +45,22 @@ class ViewFields:
 
     @cached_property
     def _frame(self):
-        """view (ns, 3), ndotv, u, w2, kr_sin2 (ns,) each, in one kernel pass."""
+        """ndotv, u, w2, kr_sin2 (ns,) each, in one kernel pass."""
         from .kernels import compiled
 
         s, cam = self.surface, self.camera
         n = len(s.vertices)
-        view = self.work("view", (n, 3))
         _, _, ndotv, kr = self._scalars
         c = self.curvature
         u, w2 = self.work("u", n), self.work("w2", n)
         compiled()["_frame_fields"](s.vertices, s.normals, c.e1, c.e2, c.k1, c.k2, cam.eye, cam.forward,
-                                    cam.perspective, view, ndotv, u, w2, kr)
-        return view, ndotv, u, w2, kr
-
-    @property
-    def view(self):
-        """(ns, 3) unit vectors from each smooth vertex toward the eye."""
-        return self._frame[0]
+                                    cam.perspective, ndotv, u, w2, kr)
+        return ndotv, u, w2, kr
 
     @property
     def ndotv(self):
         """(ns,) n . v at the smooth vertices."""
-        return self._frame[1]
+        return self._frame[0]
 
     def facing(self, faces):
         """(k,) (p1 - p0) x (p2 - p0) . v at the centroids of the given faces (k,) int: the sign of
@@ -88,12 +82,12 @@ class ViewFields:
 
         u^2 + w2^2 = sin^2(theta); (u, w2) is the unnormalized tangent view direction w.
         """
-        return self._frame[2], self._frame[3]
+        return self._frame[1], self._frame[2]
 
     @property
     def kr_sin2(self):
         """(ns,) radial curvature times sin^2(theta): k1 u^2 + k2 w2^2 (same zeros and sign as kr)."""
-        return self._frame[4]
+        return self._frame[3]
 
     @cached_property
     def sc_test(self):

@@ -395,8 +395,8 @@ def _zero_segments(V, F, FE, f, A, tests, faces, pts, keys, vals, keep):
         keep[q] = _clip(pts, vals, keys, q, tests)
 
 
-def _frame_fields(P, N, e1, e2, k1, k2, eye, forward, perspective, view, ndotv, u, w2, kr):
-    """Per vertex: unit view vector toward the eye, n.v, its frame coordinates u = v.e1,
+def _frame_fields(P, N, e1, e2, k1, k2, eye, forward, perspective, ndotv, u, w2, kr):
+    """Per vertex, of the unit view vector v toward the eye: n.v, its frame coordinates u = v.e1,
     w2 = v.e2 and kr sin^2(theta) = k1 u^2 + k2 w2^2."""
     for i in prange(P.shape[0]):
         if perspective:
@@ -406,7 +406,6 @@ def _frame_fields(P, N, e1, e2, k1, k2, eye, forward, perspective, view, ndotv, 
                 x, y, z = x / r, y / r, z / r
         else:
             x, y, z = -forward[0], -forward[1], -forward[2]
-        view[i, 0], view[i, 1], view[i, 2] = x, y, z
         ndotv[i] = N[i, 0] * x + N[i, 1] * y + N[i, 2] * z
         a = e1[i, 0] * x + e1[i, 1] * y + e1[i, 2] * z
         b = e2[i, 0] * x + e2[i, 1] * y + e2[i, 2] * z

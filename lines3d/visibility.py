@@ -43,8 +43,8 @@ UNIT_PIXELS = 1e-3
 # The kernels below are plain Python until _kernels() replaces each module global by its numba
 # compilation (lines3d._jit). Calls between them resolve through these globals, which keeps them
 # cacheable (nested closures would get a new cache key in every process).
-_KERNEL_NAMES = ("_project", "_canonical", "_triangle", "_rasterize_range", "_rasterize", "_visible", "_reach")
-_INLINE = ("_project", "_canonical", "_triangle")
+_KERNEL_NAMES = ("_project", "_to_view", "_canonical", "_triangle", "_rasterize_range", "_rasterize", "_visible", "_reach")
+_INLINE = ("_project", "_to_view", "_canonical", "_triangle")
 _PARALLEL = ("_rasterize", "_visible", "_reach")
 #: The faces are rasterized in this many chunks, in parallel, each into its own buffer, merged in
 #: chunk order: the result does not depend on the number of threads.
@@ -64,6 +64,13 @@ def _kernels():
 def _project(x, y, z, perspective, focal, cx, cy):
     s = focal / z if perspective else focal
     return cx + s * x, cy - s * y
+
+
+def _to_view(points, v, eye, rot):
+    """View coordinates (x, y, z) of points[v]."""
+    px, py, pz = points[v, 0] - eye[0], points[v, 1] - eye[1], points[v, 2] - eye[2]
+    return (rot[0, 0] * px + rot[0, 1] * py + rot[0, 2] * pz, rot[1, 0] * px + rot[1, 1] * py + rot[1, 2] * pz,
+            rot[2, 0] * px + rot[2, 1] * py + rot[2, 2] * pz)
 
 
 def _canonical(ax, ay, bx, by):
@@ -125,11 +132,12 @@ def _triangle(x0, y0, a0, x1, y1, a1, x2, y2, a2, key, grad, cull):
             grad[i, j] = g
 
 
-def _rasterize_range(vs, view, faces, t0, t1, near, perspective, focal, cx, cy, key, grad, cull):
+def _rasterize_range(vs, points, eye, rot, faces, t0, t1, near, perspective, focal, cx, cy, key, grad, cull):
     """Draw faces[t0:t1] into the max-buffer key (1/z or -z) and its slope buffer grad; with ``cull``,
     the front faces only (see :func:`_triangle`).
 
-    vs : (n, 4) screen x, screen y, key, 1 if usable as is (finite and z >= near); view : (n, 3).
+    vs : (n, 4) screen x, screen y, key, 1 if usable as is (finite and z >= near); points : (n, 3),
+    whose view coordinates the near-plane clip recomputes.
     """
     poly = np.empty((4, 3))
     for t in range(t0, t1):
@@ -153,9 +161,11 @@ def _rasterize_range(vs, view, faces, t0, t1, near, perspective, focal, cx, cy, 
                 m += 1
             if pin != qin:
                 u, w = (p, q) if p < q else (q, p)
-                s = (near - view[u, 2]) / (view[w, 2] - view[u, 2])
-                x = view[u, 0] + s * (view[w, 0] - view[u, 0])
-                y = view[u, 1] + s * (view[w, 1] - view[u, 1])
+                ux, uy, uz = _to_view(points, u, eye, rot)
+                wx, wy, wz = _to_view(points, w, eye, rot)
+                s = (near - uz) / (wz - uz)
+                x = ux + s * (wx - ux)
+                y = uy + s * (wy - uy)
                 poly[m, 0], poly[m, 1] = _project(x, y, near, perspective, focal, cx, cy)
                 poly[m, 2] = 1.0 / near if perspective else -near
                 m += 1
@@ -164,36 +174,33 @@ def _rasterize_range(vs, view, faces, t0, t1, near, perspective, focal, cx, cy, 
                       poly[k + 1, 0], poly[k + 1, 1], poly[k + 1, 2], key, grad, False)
 
 
-def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, cy, solid, depth, slope, view, vs,
-               keys, grads):
+def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, cy, solid, depth, slope, vs, keys,
+               grads):
     """Rasterize faces (m, 3) over world points (n, 3) into depth and slope (both (h, w)).
 
     Every pixel of ``depth`` and ``slope`` is written (they may come uninitialized).
     ``solid``: the mesh is closed and outward (:meth:`lines3d.mesh.Mesh.solid`); back faces are
     then skipped when every point is finite and beyond the near plane, which puts the eye outside
     every component, so that the nearest surface on every ray is a front face.
-    view (n, 3), vs (n, 4), keys and grads (CHUNKS, h, w) are work arrays (any content).
+    vs (n, 4), keys and grads (CHUNKS, h, w) are work arrays (any content).
     The faces are drawn in CHUNKS parallel chunks, each into its own buffer; the buffers are merged
     in chunk order, a later chunk winning only where strictly nearer, as one pass would.
     Returns (the near plane used, whether back faces were skipped).
     """
     n = points.shape[0]
-    for v in prange(n):
-        px, py, pz = points[v, 0] - eye[0], points[v, 1] - eye[1], points[v, 2] - eye[2]
-        for k in range(3):
-            view[v, k] = rot[k, 0] * px + rot[k, 1] * py + rot[k, 2] * pz
+    for v in prange(n):  # view coordinates first, in vs
+        vs[v, 0], vs[v, 1], vs[v, 2] = _to_view(points, v, eye, rot)
     near, lowest = 0.0, np.inf
     for v in range(n):
-        z = view[v, 2]
+        z = vs[v, 2]
         if perspective and z < np.inf:
             near = max(near, z)
-        lowest = min(lowest, z) if np.isfinite(z) and np.isfinite(view[v, 0]) and np.isfinite(view[v, 1]) \
-            else -np.inf
+        lowest = min(lowest, z) if np.isfinite(z) and np.isfinite(vs[v, 0]) and np.isfinite(vs[v, 1]) else -np.inf
     if perspective:
         near = near_fraction * near if near > 0.0 else np.inf  # nothing in front: draw nothing
     cull = solid and lowest >= near and near < np.inf
-    for v in prange(n):  # vs: screen x, screen y, key, 1 if usable as is (finite and z >= near)
-        x, y, z = view[v, 0], view[v, 1], view[v, 2]
+    for v in prange(n):  # then screen x, screen y, key, 1 if usable as is (finite and z >= near)
+        x, y, z = vs[v, 0], vs[v, 1], vs[v, 2]
         vs[v, 0], vs[v, 1] = _project(x, y, z, perspective, focal, cx, cy)
         vs[v, 2] = 1.0 / z if perspective else -z
         finite = np.isfinite(x) and np.isfinite(y) and np.isfinite(z)
@@ -203,7 +210,7 @@ def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, c
     for c in prange(CHUNKS):
         keys[c] = 0.0 if perspective else -np.inf  # the empty key
         grads[c] = 0.0
-        _rasterize_range(vs, view, faces, c * m // CHUNKS, (c + 1) * m // CHUNKS, near, perspective, focal, cx,
+        _rasterize_range(vs, points, eye, rot, faces, c * m // CHUNKS, (c + 1) * m // CHUNKS, near, perspective, focal, cx,
                          cy, keys[c], grads[c], cull)
     for i in prange(height):
         for j in range(width):
@@ -228,10 +235,7 @@ def _visible(points, eye, rot, near, perspective, focal, cx, cy, reach, out):
     """out[k] = sample k's view depth <= reach at its pixel (see DepthBuffer.visible)."""
     height, width = reach.shape
     for k in prange(points.shape[0]):
-        px, py, pz = points[k, 0] - eye[0], points[k, 1] - eye[1], points[k, 2] - eye[2]
-        x = rot[0, 0] * px + rot[0, 1] * py + rot[0, 2] * pz
-        y = rot[1, 0] * px + rot[1, 1] * py + rot[1, 2] * pz
-        z = rot[2, 0] * px + rot[2, 1] * py + rot[2, 2] * pz
+        x, y, z = _to_view(points, k, eye, rot)
         if not (np.isfinite(x) and np.isfinite(y) and z >= near and z < np.inf):
             out[k] = False  # behind the near plane, or not a point
             continue
@@ -395,7 +399,7 @@ class DepthBuffer:
 
         shape = (camera.height, camera.width)
         depth, slope = np.empty(shape), np.empty(shape)
-        work = [((len(V), 3), "raster_view"), ((len(V), 4), "raster_vs"), ((CHUNKS,) + shape, "raster_keys"),
+        work = [((len(V), 4), "raster_vs"), ((CHUNKS,) + shape, "raster_keys"),
                 ((CHUNKS,) + shape, "raster_grads")]
         arrays = [np.empty(s) if owner is None else scratch(owner, name, s) for s, name in work]
         rasterize, _ = _kernels()
