@@ -59,3 +59,55 @@ def test_component_labels_match_scipy_connected_components():
         got = _component_labels(a, b, k)
         np.testing.assert_array_equal(got, np.unique(label, return_inverse=True)[1].reshape(-1))
         assert got.max() + 1 == n
+
+
+def _same_up_to_numbering(derived, faces):
+    """derived (edges, face_edges, count) is the edge topology of ``faces`` with its edges renumbered."""
+    edges, face_edges, count = derived
+    E, FE, C = _edge_topology(faces)
+    n = int(faces.max()) + 2
+    k_sorted, k_derived = E[:, 0] * n + E[:, 1], edges[:, 0] * n + edges[:, 1]
+    assert len(np.unique(k_derived)) == len(k_derived) == len(k_sorted), "one id per smooth vertex pair"
+    remap = np.searchsorted(k_sorted, k_derived)  # E is sorted by its keys
+    assert np.array_equal(k_sorted[remap], k_derived)
+    assert np.array_equal(remap[face_edges], FE) and np.array_equal(count, C[remap])
+
+
+@pytest.mark.parametrize("shape", ["prism", "open prism", "cube", "dangling crease", "bolt"])
+def test_smooth_surface_topology_follows_from_the_mesh(shape):
+    """The smooth surface's edges come from the mesh's (a cut crease edge becomes two), not from a second
+    edge sort: the same topology as sorting its faces' edges, up to the edge numbering."""
+    import lines3d
+    from lines3d.mesh import Mesh, _split_topology
+
+    from lines3d.mesh import SmoothSurface
+
+    if shape == "bolt":
+        mesh = lines3d.examples.mesh("bolt")
+    elif shape == "dangling crease":
+        mesh = Mesh(*meshes.height_field(lambda x, y: 0 * x, -1, 1, -1, 1, 8, 8))
+    else:
+        V, F = meshes.cube(1.0, 3) if shape == "cube" else meshes.prism(capped=shape == "prism")
+        mesh = Mesh(V, F)
+    if shape == "dangling crease":  # one interior crease edge: neither end has sectors to fall apart into,
+        inner = np.flatnonzero(mesh.edge_face_count == 2)  # so it stays one smooth edge of two faces
+        cut = np.zeros(len(mesh.edges), bool)
+        cut[inner[len(inner) // 2]] = True
+        s = SmoothSurface(mesh, cut)
+        assert len(s.vertices) == len(mesh.vertices) and len(s.edges) == len(mesh.edges)
+    else:
+        s = mesh.smooth_surface(30.0)
+        assert len(s.edges) > len(mesh.edges)  # some crease edges were cut
+    derived = _split_topology(mesh, s.faces)
+    assert derived is not None
+    _same_up_to_numbering(derived, s.faces)
+
+
+def test_smooth_surface_topology_falls_back_on_non_manifold_edges():
+    from lines3d.mesh import Mesh, _split_topology
+
+    V, F = meshes.cube(1.0, 2)
+    V = np.concatenate([V, [[0.0, 0.0, 3.0]]])
+    F = np.concatenate([F, [[F[0, 0], F[0, 1], len(V) - 1]]])  # a fin: three faces on one edge
+    mesh = Mesh(V, F)
+    assert (mesh.edge_face_count > 2).any() and _split_topology(mesh, mesh.smooth_surface(30.0).faces) is None
