@@ -59,31 +59,22 @@ def _split_topology(mesh, faces):
     with its vertices split into smooth vertices, from the mesh's own topology: no second edge sort.
 
     A mesh edge is one smooth edge where its two sides join the same smooth vertices, else two (a
-    cut crease): the first side keeps the mesh edge's id, the other gets a new one after them. None
-    (compute it afresh) when some edge has more than two faces or a face repeats a vertex.
+    cut crease): the first side keeps the mesh edge's id, the other gets a new one after them
+    (meshkernels._split_edges). None (compute it afresh) when some edge has more than two faces or a
+    face repeats a vertex.
     """
-    count, ef, fe = mesh.edge_face_count, mesh.edge_faces, mesh.face_edges
-    F = mesh.faces
+    from .meshkernels import compiled
+
+    count, F = mesh.edge_face_count, mesh.faces
     if (count > 2).any() or ((F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])).any():
         return None
-    e = np.arange(len(count))
-    ends = []
-    for j in (0, 1):  # each edge's side in its first and second face: the smooth vertices it joins
-        f = np.maximum(ef[:, j], 0)
-        k = np.argmax(fe[f] == e[:, None], axis=1)
-        a, b = faces[f, k], faces[f, (k + 1) % 3]
-        ends.append((f, k, np.minimum(a, b), np.maximum(a, b)))
-    (f1, k1, lo1, hi1), (f2, k2, lo2, hi2) = ends
-    split = (count == 2) & ((lo1 != lo2) | (hi1 != hi2))
-    extra = np.flatnonzero(split)
-    face_edges = np.empty_like(fe)
-    face_edges[f1, k1] = e
-    two = count == 2
-    face_edges[f2[two], k2[two]] = e[two]
-    face_edges[f2[extra], k2[extra]] = len(e) + np.arange(len(extra))
-    edges = np.concatenate([np.stack([lo1, hi1], axis=1), np.stack([lo2[extra], hi2[extra]], axis=1)])
-    edge_count = np.concatenate([np.where(split, 1, count), np.ones(len(extra), count.dtype)])
-    return edges, face_edges, edge_count
+    e = len(count)
+    face_edges, edges, edge_count = np.empty((len(F), 3), np.int64), np.empty((2 * e, 2), np.int64), \
+        np.empty(2 * e, np.int64)
+    n = compiled()["_split_edges"](np.ascontiguousarray(faces, dtype=np.int64), mesh.face_edges, mesh.edge_faces,
+                                   count, face_edges, edges, edge_count)
+    # views of the first rows: the untouched tails of the buffers were never written, so cost no memory
+    return edges[:n], face_edges, edge_count[:n]
 
 
 class SmoothSurface:

@@ -9,7 +9,7 @@ import numpy as np
 from ._jit import compile_kernels
 
 _NAMES = ("_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths",
-          "_unit_rows", "_vertex_faces", "_ring_faces", "_edge_faces")
+          "_unit_rows", "_vertex_faces", "_ring_faces", "_edge_faces", "_split_edges")
 #: Buckets (half-edges leaving one vertex) longer than this are sorted with a merge sort, not by insertion.
 _INSERTION_MAX = 32
 
@@ -254,3 +254,37 @@ def _edge_faces(faces, order, count, edge_faces, consistent):
             edge_faces[e, 1] = -1
             consistent[e] = False
         pos += count[e]
+
+
+def _split_edges(sfaces, face_edges, edge_faces, count, out_face_edges, out_edges, out_count):
+    """The edges of ``sfaces`` (m, 3), a mesh's faces with its vertices split (the smooth surface), from
+    the mesh's ``face_edges`` (m, 3), ``edge_faces`` (e, 2) and ``count`` (e,) (every count <= 2).
+
+    Mesh edge i is smooth edge i, as its side in its first face joins them; its side in a second face
+    that joins other smooth vertices (a cut crease) is a new edge, numbered from e on. Writes
+    out_face_edges (m, 3) and, in their first rows, out_edges (2e, 2) and out_count (2e,); returns
+    the number of smooth edges.
+    """
+    ne = count.shape[0]
+    nxt = ne
+    for i in range(ne):
+        f0 = edge_faces[i, 0]
+        k0 = 0 if face_edges[f0, 0] == i else (1 if face_edges[f0, 1] == i else 2)
+        a, b = sfaces[f0, k0], sfaces[f0, (k0 + 1) % 3]
+        lo, hi = min(a, b), max(a, b)
+        out_edges[i, 0], out_edges[i, 1] = lo, hi
+        out_face_edges[f0, k0] = i
+        out_count[i] = count[i]
+        if count[i] == 2:
+            f1 = edge_faces[i, 1]
+            k1 = 0 if face_edges[f1, 0] == i else (1 if face_edges[f1, 1] == i else 2)
+            c, d = sfaces[f1, k1], sfaces[f1, (k1 + 1) % 3]
+            if min(c, d) == lo and max(c, d) == hi:
+                out_face_edges[f1, k1] = i
+            else:  # a cut crease: the second side is an edge of its own
+                out_count[i] = 1
+                out_edges[nxt, 0], out_edges[nxt, 1] = min(c, d), max(c, d)
+                out_count[nxt] = 1
+                out_face_edges[f1, k1] = nxt
+                nxt += 1
+    return nxt
