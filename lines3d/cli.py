@@ -406,6 +406,25 @@ def _verbose():
     log.setLevel(logging.INFO)
 
 
+def _import_numba_meanwhile():
+    """Import numba in a background thread while this one reads the mesh and its cached fields.
+
+    The import takes about 0.3 s of Python byte code; reading the file and the cache entries (file
+    reads, hashing, CRCs) mostly runs without the GIL, so the two overlap. The first compiled kernel
+    waits on the import lock until the thread is done; a failed import there is retried, and
+    reported, by the main thread's own import.
+    """
+    import threading
+
+    def target():
+        try:
+            import numba  # noqa: F401
+        except Exception:  # pragma: no cover - the main thread's import reports it
+            pass
+
+    threading.Thread(target=target, name="lines3d-import-numba", daemon=True).start()
+
+
 def run():
     """The ``lines3d`` command: :func:`main`, then exit at once, as the C tools do.
 
@@ -439,6 +458,7 @@ def main(argv=None):
         from .memory import keep_freed_memory
 
         keep_freed_memory()
+        _import_numba_meanwhile()
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             if not os.environ.get("LINES3D_DEBUG"):
                 warnings.simplefilter("ignore")  # numerical warnings are not the user's business

@@ -269,14 +269,15 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
 
     fields = ViewFields(mesh, camera, opts, reuse=True)
     table = _kinds()
+    # the lines first, then the depth buffer: a first drawing reads the mesh's cached fields before
+    # its first compiled kernel, while the CLI imports numba beside it (cli._import_numba_meanwhile)
+    chained = {name: _chained(name, table[name], fields, mesh, opts) for name in names}
     depth = None
     if visibility:
         from .visibility import DepthBuffer
 
         depth = DepthBuffer.of_mesh(camera, mesh)
-    layers = {}
-    for name in names:
-        layers[name] = _layer(_chained(name, table[name], fields, mesh, opts), camera, depth, opts)
+    layers = {name: _layer(P, camera, depth, opts) for name, P in chained.items()}
     return Drawing(camera, layers, visibility, opts)
 
 
