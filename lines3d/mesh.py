@@ -1033,23 +1033,16 @@ def load(path, cache=None) -> Mesh:
         shown = f".{ext}" if ext else "no extension"
         raise MeshFileError(f"unsupported mesh format ({shown}): {path}; lines3d reads "
                             + ", ".join("." + f for f in FORMATS))
-    try:
-        with open(path, "rb") as fh:
-            data = fh.read()
-    except OSError as exc:
-        raise MeshFileError(f"cannot read mesh file {path}: {exc.strerror or exc}") from None
-    if not data:
-        raise MeshFileError(f"mesh file is empty: {path}")
     from . import diskcache
 
     store = diskcache.resolve(cache)
     file_key = None
     if store is not None:  # the mesh of these very bytes, stored by an earlier load: no parse, no copy
-        file_key = store.key("file", hashlib.blake2b(data, digest_size=20).hexdigest(), format=ext,
-                             readers=_reader_versions())
+        file_key = store.key("file", _file_digest(path), format=ext, readers=_reader_versions())
         mesh = _from_file_entry(store, file_key)
         if mesh is not None:
             return mesh.cleaned()
+    data = _read_file(path)
     mesh = _parse(path, ext, data)
     mesh.use_cache(store)
     try:
@@ -1061,6 +1054,36 @@ def load(path, cache=None) -> Mesh:
     if file_key is not None:
         store.put(file_key, {"vertices": mesh.vertices, "faces": mesh.faces, "digest": np.array(mesh._cache["digest"])})
     return cleaned
+
+
+def _read_file(path):
+    """The bytes of a mesh file; MeshFileError when it cannot be read or is empty."""
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read()
+    except OSError as exc:
+        raise MeshFileError(f"cannot read mesh file {path}: {exc.strerror or exc}") from None
+    if not data:
+        raise MeshFileError(f"mesh file is empty: {path}")
+    return data
+
+
+def _file_digest(path):
+    """Hex hash of a mesh file's bytes, read in 1 MB blocks into one buffer: a cached load never holds
+    the whole file (20 MB of fresh memory at 1M faces). MeshFileError as :func:`_read_file`."""
+    h = hashlib.blake2b(digest_size=20)
+    block = bytearray(1 << 20)
+    view = memoryview(block)
+    try:
+        with open(path, "rb", buffering=0) as fh:
+            while n := fh.readinto(block):
+                h.update(view[:n])
+            empty = fh.tell() == 0
+    except OSError as exc:
+        raise MeshFileError(f"cannot read mesh file {path}: {exc.strerror or exc}") from None
+    if empty:
+        raise MeshFileError(f"mesh file is empty: {path}")
+    return h.hexdigest()
 
 
 _READERS = None
