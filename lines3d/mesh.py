@@ -1069,21 +1069,19 @@ def _read_file(path):
 
 
 def _file_digest(path):
-    """Hex hash of a mesh file's bytes, read in 1 MB blocks into one buffer: a cached load never holds
-    the whole file (20 MB of fresh memory at 1M faces). MeshFileError as :func:`_read_file`."""
-    h = hashlib.blake2b(digest_size=20)
-    block = bytearray(1 << 20)
-    view = memoryview(block)
+    """Hex hash of a mesh file's bytes, hashed from a memory map in one call: a cached load never
+    copies the file (20 MB of fresh memory at 1M faces), and the hash runs without the GIL throughout
+    (the CLI imports numba beside it). MeshFileError as :func:`_read_file`."""
+    import mmap
+
     try:
-        with open(path, "rb", buffering=0) as fh:
-            while n := fh.readinto(block):
-                h.update(view[:n])
-            empty = fh.tell() == 0
+        with open(path, "rb") as fh:
+            if os.fstat(fh.fileno()).st_size == 0:
+                raise MeshFileError(f"mesh file is empty: {path}")
+            with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+                return hashlib.blake2b(mm, digest_size=20).hexdigest()
     except OSError as exc:
         raise MeshFileError(f"cannot read mesh file {path}: {exc.strerror or exc}") from None
-    if empty:
-        raise MeshFileError(f"mesh file is empty: {path}")
-    return h.hexdigest()
 
 
 _READERS = None
