@@ -407,19 +407,22 @@ def _verbose():
 
 
 def _import_numba_meanwhile():
-    """Import numba in a background thread while this one reads the mesh and its cached fields.
+    """Import numba (and set up its runtime, :func:`lines3d._jit.prepare`) in a background thread while
+    this one reads the mesh and its cached fields.
 
     The import takes about 0.3 s of Python byte code; reading the file and the cache entries (file
     reads, hashing, CRCs) mostly runs without the GIL, so the two overlap. The first compiled kernel
-    waits on the import lock until the thread is done; a failed import there is retried, and
-    reported, by the main thread's own import.
+    waits on the import lock (and numba's compiler lock) until the thread is done; a failure there is
+    retried, and reported, by the main thread.
     """
     import threading
 
+    from ._jit import prepare
+
     def target():
         try:
-            import numba  # noqa: F401
-        except Exception:  # pragma: no cover - the main thread's import reports it
+            prepare()
+        except Exception:  # pragma: no cover - the main thread's own import reports it
             pass
 
     threading.Thread(target=target, name="lines3d-import-numba", daemon=True).start()
