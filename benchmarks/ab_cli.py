@@ -44,6 +44,10 @@ print(json.dumps(times))
 
 
 def checkout(rev):
+    """A worktree of ``rev``, named by its commit: a symbolic name (HEAD, a branch) would otherwise
+    reuse the worktree of whatever commit it named the first time."""
+    rev = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", rev + "^{commit}"], check=True,
+                         capture_output=True, text=True).stdout.strip()
     path = os.path.join(WORK, f"ab-{rev}")
     if not os.path.isdir(path):
         os.makedirs(WORK, exist_ok=True)
