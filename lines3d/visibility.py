@@ -22,6 +22,10 @@ Conventions
   (largest depth of a vertex in front of the eye) for perspective, ``near = 0`` for orthographic. A
   clipped triangle becomes one or two triangles, so a camera inside or among the geometry renders
   correctly. Faces with a non-finite vertex and zero-area faces are skipped.
+- :meth:`DepthBuffer.render` draws every face. :meth:`DepthBuffer.of_mesh` skips back faces when that
+  cannot change the buffer: a solid mesh (:meth:`lines3d.mesh.Mesh.solid`: closed, manifold, coherently
+  wound, outward) with every vertex beyond the near plane, so that the eye is outside it and a front face
+  is nearest on every ray. ``DepthBuffer.culled`` says whether it did.
 
 numba is imported on first use, so ``import lines3d.visibility`` stays light; the kernels are compiled
 with ``cache=True`` and load from the on-disk cache in later processes.
