@@ -51,7 +51,7 @@ class Polylines:
     def select(self, mask):
         """The polylines where ``mask`` (P,) is True."""
         idx = np.flatnonzero(mask)
-        take, offsets = ranges(self.offsets, idx)
+        take, offsets = ranges(self.offsets[idx], np.diff(self.offsets)[idx])
         return self.take(take, offsets, self.closed[idx])
 
     def take(self, points, offsets, closed):
@@ -71,13 +71,13 @@ class Polylines:
                          np.concatenate([p.closed for p in parts]))
 
 
-def ranges(offsets, idx):
-    """The point indices of polylines ``idx`` (k,) int of ragged ``offsets`` (P + 1,), one after the
-    other, and their offsets (k + 1,): (take (M,) int64, offsets (k + 1,) int64)."""
-    counts = np.diff(offsets)[idx]
-    out = np.zeros(len(idx) + 1, np.int64)
+def ranges(starts, counts):
+    """The index ranges starts[i] .. starts[i] + counts[i] - 1 (each (k,) int), one after the other, and
+    where each begins in them: (take (M,) int64, offsets (k + 1,) int64), M = counts.sum()."""
+    counts = np.asarray(counts, np.int64)
+    out = np.zeros(len(counts) + 1, np.int64)
     np.cumsum(counts, out=out[1:])
-    return np.repeat(offsets[idx] - out[:-1], counts) + np.arange(out[-1]), out
+    return np.repeat(np.asarray(starts, np.int64) - out[:-1], counts) + np.arange(out[-1]), out
 
 
 _TABLES = threading.local()

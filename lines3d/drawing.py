@@ -315,7 +315,7 @@ def _layer(P: Polylines, camera, depth, opts) -> Layer:
 
     def layer(mask):
         idx = np.flatnonzero(mask)
-        points, piece_offsets = ranges(offsets, idx)
+        points, piece_offsets = ranges(offsets[idx], np.diff(offsets)[idx])
         return P.take(take[points], piece_offsets, closed[idx])
 
     return Layer(layer(keep & label), layer(keep & ~label))

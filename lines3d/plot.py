@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .chain import ranges
 from .errors import OptionError, nonnegative
 from .strokes import subdivision
 
@@ -254,10 +255,8 @@ class Strokes:
         """The strokes where ``mask`` (P,) is True (or the strokes indexed by an int array)."""
         idx = np.asarray(mask)
         idx = np.flatnonzero(idx) if idx.dtype == bool else idx.astype(np.int64).reshape(-1)
-        counts = self.counts[idx]
-        take = np.repeat(self.offsets[idx] - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts) + \
-            np.arange(int(counts.sum()))
-        return Strokes(self.points[take], np.concatenate([[0], np.cumsum(counts)]), {k: v[take] for k, v in
+        take, offsets = ranges(self.offsets[idx], self.counts[idx])
+        return Strokes(self.points[take], offsets, {k: v[take] for k, v in
                        self.attrs.items()}, self.closed[idx], self.kind[idx], self.hidden[idx], self.keep[take],
                        self.size)
 
@@ -347,10 +346,8 @@ def _runs(S: Strokes, mask, extend=False, min_points=2) -> Strokes:
     stroke = take_s[run_seq]
     ok = whole[stroke] | (stop - start + 1 >= min_points)
     start, stop, stroke = start[ok], stop[ok], stroke[ok]
-    length = stop - start + 1
-    pos = np.repeat(start - (np.cumsum(length) - length), length) + np.arange(int(length.sum()))
+    pos, offsets = ranges(start, stop - start + 1)
     take = idx[pos]
-    offsets = np.concatenate([[0], np.cumsum(length)]).astype(np.int64)
     return Strokes(S.points[take], offsets, {kk: v[take] for kk, v in S.attrs.items()},
                    S.closed[stroke] & whole[stroke],
                    np.asarray(S.kind[stroke], object), np.asarray(S.hidden[stroke], bool), S.keep[take], S.size)
@@ -926,7 +923,7 @@ def _order_layer(S, sel, pen, improve, kicks, neighbours):
     # entry points: both ends of open strokes, every vertex of loops
     op, li = np.flatnonzero(~loop), np.flatnonzero(loop)
     cnt = b_idx[li] - a_idx[li] - 1
-    ring = np.repeat(a_idx[li], cnt) + np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    ring = ranges(a_idx[li], cnt)[0]
     items = np.concatenate([op, op, np.repeat(li, cnt)])
     pts = np.concatenate([a_idx[op], b_idx[op] - 1, ring])
     revs = np.concatenate([np.zeros(len(op), bool), np.ones(len(op), bool), np.zeros(len(ring), bool)])
