@@ -410,16 +410,20 @@ class Mesh:
         return self._cache[key]
 
     def _stored(self, kind, compute, checks, **options):
-        """Arrays (a dict) from the disk cache under ``kind`` and ``options`` when there, else
-        ``compute()``'s, stored. ``checks`` maps each name to the ``_fits`` arguments (shape,
-        bound[, low, index]) an entry must meet; one that does not is a miss. All read-only."""
-        got, store = self._from_disk(kind, lambda d: {k: _frozen(_fits(d[k], *c[:2], k, *c[2:]))
-                                                      for k, c in checks.items()}, **options)
-        if got is None:
-            got = {k: _frozen(v) for k, v in compute().items()}
-            if store:
-                store[0].put(store[1], got)
-        return got
+        """Arrays (a dict) for ``kind`` and ``options``, once per mesh (as :meth:`_kept`): from memory,
+        else the disk cache, else ``compute()``'s, then stored. ``checks`` maps each name to the
+        ``_fits`` arguments (shape, bound[, low, index]) an entry must meet; one that does not is a
+        miss. All read-only."""
+        key = (kind, *options.values())
+        if key not in self._cache:
+            got, store = self._from_disk(kind, lambda d: {k: _frozen(_fits(d[k], *c[:2], k, *c[2:]))
+                                                          for k, c in checks.items()}, **options)
+            if got is None:
+                got = {k: _frozen(v) for k, v in compute().items()}
+                if store:
+                    store[0].put(store[1], got)
+            self._cache[key] = got
+        return self._cache[key]
 
     def __repr__(self):
         return f"Mesh({len(self.vertices)} vertices, {len(self.faces)} faces)"
@@ -573,10 +577,8 @@ class Mesh:
         oppositely (closed, manifold, coherently oriented) and each connected component's signed
         volume is positive. Seen from outside all of them, the nearest surface on any ray is then a
         front face, so a depth buffer may skip back faces. Cached, on disk too (one value)."""
-        if "solid" not in self._cache:
-            got = self._stored("solid", lambda: {"solid": np.array([int(self._is_solid())])}, {"solid": ((1,), 2)})
-            self._cache["solid"] = bool(got["solid"][0])
-        return self._cache["solid"]
+        got = self._stored("solid", lambda: {"solid": np.array([int(self._is_solid())])}, {"solid": ((1,), 2)})
+        return bool(got["solid"][0])
 
     def _is_solid(self):
         from .meshkernels import compiled
@@ -648,23 +650,21 @@ class Mesh:
         """(offsets (ns + 1,), faces (3 m,)) of :meth:`smooth_surface`: the faces of smooth vertex v
         are faces[offsets[v]:offsets[v + 1]], in increasing order (cached; int32 face ids below
         2^31 faces, half the memory of the largest per-mesh array of a view)."""
-        key = ("vertex_faces", float(crease_angle))
-        if key not in self._cache:
-            s = self.smooth_surface(crease_angle)
-            ns, m = len(s.vertices), len(s.faces)
-            index = np.int32 if m < 2 ** 31 else np.int64
+        s = self.smooth_surface(crease_angle)
+        ns, m = len(s.vertices), len(s.faces)
+        index = np.int32 if m < 2 ** 31 else np.int64
 
-            def compute():
-                from .meshkernels import compiled
+        def compute():
+            from .meshkernels import compiled
 
-                offsets, faces = np.empty(ns + 1, np.int64), np.empty(3 * m, index)
-                compiled()["_vertex_faces"](s.faces, ns, offsets, faces)
-                return {"offsets": offsets, "faces": faces}
+            offsets, faces = np.empty(ns + 1, np.int64), np.empty(3 * m, index)
+            compiled()["_vertex_faces"](s.faces, ns, offsets, faces)
+            return {"offsets": offsets, "faces": faces}
 
-            d = self._stored("vertex_faces", compute, {"offsets": ((ns + 1,), 3 * m + 1),
-                                                       "faces": ((3 * m,), m, 0, (index,))}, crease_angle=key[1])
-            self._cache[key] = (d["offsets"], d["faces"])
-        return self._cache[key]
+        d = self._stored("vertex_faces", compute, {"offsets": ((ns + 1,), 3 * m + 1),
+                                                   "faces": ((3 * m,), m, 0, (index,))},
+                         crease_angle=float(crease_angle))
+        return d["offsets"], d["faces"]
 
     def smooth_surface(self, crease_angle):
         """The mesh split along creases sharper than ``crease_angle`` degrees (cached)."""
@@ -1056,32 +1056,39 @@ def load(path, cache=None) -> Mesh:
     return cleaned
 
 
+def _unreadable(path, exc=None):
+    """The MeshFileError of a mesh file that cannot be read (``exc``: the OSError) or is empty."""
+    if exc is None:
+        return MeshFileError(f"mesh file is empty: {path}")
+    return MeshFileError(f"cannot read mesh file {path}: {exc.strerror or exc}")
+
+
 def _read_file(path):
-    """The bytes of a mesh file; MeshFileError when it cannot be read or is empty."""
+    """The bytes of a mesh file; :func:`_unreadable` when it cannot be read or is empty."""
     try:
         with open(path, "rb") as fh:
             data = fh.read()
     except OSError as exc:
-        raise MeshFileError(f"cannot read mesh file {path}: {exc.strerror or exc}") from None
+        raise _unreadable(path, exc) from None
     if not data:
-        raise MeshFileError(f"mesh file is empty: {path}")
+        raise _unreadable(path)
     return data
 
 
 def _file_digest(path):
     """Hex hash of a mesh file's bytes, hashed from a memory map in one call: a cached load never
     copies the file (20 MB of fresh memory at 1M faces), and the hash runs without the GIL throughout
-    (the CLI imports numba beside it). MeshFileError as :func:`_read_file`."""
+    (the CLI imports numba beside it). :func:`_unreadable` as :func:`_read_file`."""
     import mmap
 
     try:
         with open(path, "rb") as fh:
             if os.fstat(fh.fileno()).st_size == 0:
-                raise MeshFileError(f"mesh file is empty: {path}")
+                raise _unreadable(path)
             with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
                 return hashlib.blake2b(mm, digest_size=20).hexdigest()
     except OSError as exc:
-        raise MeshFileError(f"cannot read mesh file {path}: {exc.strerror or exc}") from None
+        raise _unreadable(path, exc) from None
 
 
 _READERS = None
