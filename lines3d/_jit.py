@@ -73,14 +73,13 @@ def compile_kernels(namespace: dict, names, parallel=(), inline=(), always_paral
 def prepare():
     """Import numba and set up what loading a cached kernel needs first: its CPU target, its runtime
     (NRT, compiled on first use) and its thread pool. Safe from any thread (numba's locks guard each)."""
-    numba = _numba()
+    _numba()
     from numba.core.registry import cpu_target
     from numba.core.runtime import rtsys
     from numba.np.ufunc.parallel import _launch_threads
 
     rtsys.initialize(cpu_target.target_context)
     _launch_threads()
-    return numba
 
 
 def _numba():

@@ -50,6 +50,7 @@ UNIT_PIXELS = 1e-3
 _KERNEL_NAMES = ("_project", "_to_view", "_canonical", "_triangle", "_rasterize_range", "_rasterize", "_visible", "_reach")
 _INLINE = ("_project", "_to_view", "_canonical", "_triangle")
 _PARALLEL = ("_rasterize", "_visible", "_reach")
+_ALWAYS_PARALLEL = ("_rasterize", "_reach")  # their work includes the whole image
 #: The faces are rasterized in this many chunks, in parallel, each into its own buffer, merged in
 #: chunk order: the result does not depend on the number of threads.
 CHUNKS = 2
@@ -61,7 +62,7 @@ def _kernels():
     from ._jit import compile_kernels
 
     g = compile_kernels(globals(), _KERNEL_NAMES, parallel=_PARALLEL, inline=_INLINE,
-                        always_parallel=("_rasterize", "_reach"))
+                        always_parallel=_ALWAYS_PARALLEL)
     return g["_rasterize"], g["_visible"]
 
 
@@ -278,6 +279,16 @@ def _reach(depth, slope, perspective, slope_factor, unit, radius, rows, out):
                 out[i, j] = max(out[i, j], rows[k, j])
 
 
+def _work(owner, name, shape):
+    """An uninitialized work array: ``owner``'s scratch array ``name`` (lines3d.workspace), or a fresh
+    one without an owner."""
+    if owner is None:
+        return np.empty(shape)
+    from .workspace import scratch
+
+    return scratch(owner, name, shape)
+
+
 def _as_points(points, name="points"):
     try:
         p = np.asarray(points, dtype=np.float64)
@@ -398,18 +409,16 @@ class DepthBuffer:
 
     @classmethod
     def _rasterized(cls, camera, V, F, owner=None, solid=False):
-        """Rasterize; work arrays come from ``owner``'s scratch arrays when given (lines3d.workspace)."""
-        from .workspace import scratch
-
+        """Rasterize; work arrays come from ``owner``'s scratch arrays when given (:func:`_work`)."""
         shape = (camera.height, camera.width)
         depth, slope = np.empty(shape), np.empty(shape)
         work = [((len(V), 4), "raster_vs"), ((CHUNKS,) + shape, "raster_keys"),
                 ((CHUNKS,) + shape, "raster_grads")]
-        arrays = [np.empty(s) if owner is None else scratch(owner, name, s) for s, name in work]
+        arrays = [_work(owner, name, s) for s, name in work]
         rasterize, _ = _kernels()
         near, culled = rasterize(V, F, camera.eye, camera.rotation, NEAR_FRACTION, camera.perspective,
-                         float(camera.focal), 0.5 * camera.width, 0.5 * camera.height, bool(solid), depth, slope,
-                         *arrays)
+                                 float(camera.focal), 0.5 * camera.width, 0.5 * camera.height, bool(solid), depth,
+                                 slope, *arrays)
         out = cls(camera, depth, slope, near)
         out._owner, out.culled = owner, bool(culled)
         return out
@@ -527,14 +536,11 @@ class DepthBuffer:
         params = (int(radius), float(slope_factor), float(units))
         if self._reach is not None and self._reach[0] == params:
             return self._reach[1]
-        from .workspace import scratch
-
         unit = params[2] * UNIT_PIXELS / float(self.camera.focal)  # world units at depth 1, or flat
         out = np.empty_like(self.depth)
         _kernels()
         _reach(self.depth, self.slope, self.camera.perspective, params[1], unit, params[0],
-               np.empty_like(self.depth) if self._owner is None else scratch(self._owner, "reach_rows", out.shape),
-               out)
+               _work(self._owner, "reach_rows", out.shape), out)
         out.flags.writeable = False
         self._reach = (params, out)
         return out
