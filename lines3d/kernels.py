@@ -9,12 +9,13 @@ import numpy as np
 
 from ._jit import compile_kernels
 
-_NAMES = ("_lengths", "_pair_ends", "_walk", "_runs_count", "_runs_fill", "_clip", "_zero_segments", "_extrema_edge", "_extrema_count", "_extrema", "_faces_where", "_frame_fields",
-          "_sc_fields", "_view_curvature", "_face_gradients", "_directional_gradient",
-          "_densify_count", "_densify", "_project_points")
+_NAMES = ("_lengths", "_pair_ends", "_walk", "_run_end", "_run_bounds", "_runs_count", "_runs_fill", "_clip",
+          "_zero_segments", "_extrema_edge", "_extrema_count", "_extrema", "_faces_where", "_frame_fields",
+          "_sc_fields", "_view_curvature", "_face_gradients", "_directional_gradient", "_densify_count",
+          "_densify", "_project_points")
 _PARALLEL = ("_zero_segments", "_project_points", "_extrema_count", "_extrema", "_faces_where", "_frame_fields", "_sc_fields",
              "_view_curvature", "_face_gradients", "_directional_gradient", "_densify_count", "_densify")
-_INLINE = ("_extrema_edge", "_clip")
+_INLINE = ("_extrema_edge", "_clip", "_run_end", "_run_bounds")
 prange = range  # numba's prange once compiled
 
 
@@ -70,6 +71,27 @@ def _pair_ends(keys, table, partner):
                 table[k] = -1
 
 
+def _run_end(label, i, e):
+    """The end (exclusive) of the run of equal labels that starts at i, within [i, e)."""
+    j = i + 1
+    while j < e and label[j] == label[i]:
+        j += 1
+    return j
+
+
+def _run_bounds(label, s, e):
+    """(number of runs, end of the first, start of the last) of the labels in [s, e), s < e."""
+    runs, first_end, last = 0, e, s
+    i = s
+    while i < e:
+        j = _run_end(label, i, e)
+        if i == s:
+            first_end = j
+        runs, last = runs + 1, i
+        i = j
+    return runs, first_end, last
+
+
 def _runs_count(offsets, closed, label, min_run, out):
     """Count the pieces of :func:`lines3d.strokes.split_runs`; out = (pieces, points).
 
@@ -85,22 +107,12 @@ def _runs_count(offsets, closed, label, min_run, out):
         for _ in range(2):
             i = s
             while i < e:
-                j = i + 1
-                while j < e and label[j] == label[i]:
-                    j += 1
+                j = _run_end(label, i, e)
                 if i > s and j < e and j - i < min_run:
                     for k in range(i, j):
                         label[k] = not label[k]
                 i = j
-        runs, last = 0, s
-        i = s
-        while i < e:
-            j = i + 1
-            while j < e and label[j] == label[i]:
-                j += 1
-            runs += 1
-            last = i
-            i = j
+        runs, _, last = _run_bounds(label, s, e)
         if runs == 1:
             pieces, points = pieces + 1, points + e - s
         else:
@@ -118,17 +130,8 @@ def _runs_fill(offsets, closed, label, take, out_offsets, out_label, out_closed)
         s, e = offsets[p], offsets[p + 1]
         if e <= s:
             continue
-        first_end, last = e, s
-        i = s
-        while i < e:  # the first run's end and the last run's start
-            j = i + 1
-            while j < e and label[j] == label[i]:
-                j += 1
-            if i == s:
-                first_end = j
-            last = i
-            i = j
-        if first_end == e:  # one run: the polyline as it is
+        runs, first_end, last = _run_bounds(label, s, e)
+        if runs == 1:  # the polyline as it is
             out_offsets[q], out_label[q], out_closed[q] = k, label[s], closed[p]
             for t in range(s, e):
                 take[k] = t
@@ -138,9 +141,7 @@ def _runs_fill(offsets, closed, label, take, out_offsets, out_label, out_closed)
         join = closed[p] and label[s] == label[last]
         i = first_end if join else s  # a joined loop's first run goes at the end of its last run
         while i < e:
-            j = i + 1
-            while j < e and label[j] == label[i]:
-                j += 1
+            j = _run_end(label, i, e)
             out_offsets[q], out_label[q], out_closed[q] = k, label[i], False
             for t in range(i, min(j + 1, e)):  # to the first point of the next run
                 take[k] = t
