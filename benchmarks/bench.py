@@ -395,6 +395,7 @@ def child_main(spec):
         import lines3d
 
         lines3d.keep_freed_memory()  # as the lines3d command does
+        lines3d.avoid_huge_pages()
     task = spec["task"]
     fn = {"perview": child_perview, "precompute": child_precompute, "make4m": child_make_4m}[task]
     res = fn(spec)
@@ -717,13 +718,20 @@ class Bench:
         self.results["calibration_sort4M_s"] = median(ts)
         # first touch of fresh memory, in a new process: on the benchmark VMs (Firecracker guests) it
         # ranged from 0.3 to 15 ms per MB between runs, and a 1M-face run touches about 1 GB
+        # (numpy's default, huge pages advised), and with small pages (NUMPY_MADVISE_HUGEPAGE=0, as the CLI)
         code = ("import numpy as np, time; t = time.perf_counter(); a = np.ones(32 * 1024 * 1024); "
                 "print(time.perf_counter() - t)")
-        try:
-            out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-            self.results["calibration_touch256MB_s"] = float(out.stdout.strip())
-        except (ValueError, subprocess.SubprocessError):
-            pass
+        for key, hugepage in (("calibration_touch256MB_s", None), ("calibration_touch256MB_small_s", "0")):
+            env = dict(os.environ)
+            env.pop("NUMPY_MADVISE_HUGEPAGE", None)
+            if hugepage is not None:
+                env["NUMPY_MADVISE_HUGEPAGE"] = hugepage
+            try:
+                out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                                     env=env)
+                self.results[key] = float(out.stdout.strip())
+            except (ValueError, subprocess.SubprocessError):
+                pass
         return median(ts)
 
     # --------------------------------------------------------------------------------------- summary
@@ -778,8 +786,9 @@ class Bench:
                                                "target met?"], rows,
               f"Machine calibration (same run): np.sort of 4M float64 = {R.get('calibration_sort4M_s', 0) * 1e3:.0f} "
               f"ms (median of 5); first touch of 256 MB of fresh memory in a new process = "
-              f"{R.get('calibration_touch256MB_s', float('nan')):.2f} s (0.07 s on a machine whose memory is "
-              f"already backed). numba threads: {self.args.threads or 'default'}; "
+              f"{R.get('calibration_touch256MB_s', float('nan')):.2f} s with numpy's huge-page advice, "
+              f"{R.get('calibration_touch256MB_small_s', float('nan')):.2f} s with small pages as the CLI uses "
+              f"(0.07 s on a machine whose memory is already backed). numba threads: {self.args.threads or 'default'}; "
               f"{'QUICK (smoke) run: smaller meshes, not the targets' if self.q else 'full run'}.")
 
 
@@ -808,7 +817,8 @@ def machine_info(args):
     except OSError:
         pass
     info["numba_threads"] = args.threads or os.environ.get("NUMBA_NUM_THREADS", "default (= nproc)")
-    info["malloc"] = "lines3d.keep_freed_memory() in the API children" if args.keep_freed_memory else "glibc default in the API children (the CLI always keeps freed memory)"
+    info["malloc"] = ("lines3d.keep_freed_memory() and avoid_huge_pages() in the API children" if args.keep_freed_memory
+                      else "glibc and numpy defaults in the API children (the CLI keeps freed memory and avoids huge pages)")
     return info
 
 
@@ -828,8 +838,8 @@ def main(argv=None):
     p.add_argument("--threads", type=int, help="NUMBA_NUM_THREADS for the children (default: numba's, = nproc)")
     p.add_argument("--timeout", type=float, default=3600, help="seconds per child process")
     p.add_argument("--keep-freed-memory", action="store_true",
-                   help="the API children call lines3d.keep_freed_memory() first, as the lines3d command does "
-                        "(default: glibc's own malloc settings)")
+                   help="the API children call lines3d.keep_freed_memory() and avoid_huge_pages() first, as the "
+                        "lines3d command does (default: glibc's malloc and numpy's huge-page settings)")
     p.add_argument("--json", help="also write the raw results to this file")
     args = p.parse_args(argv)
 

@@ -458,9 +458,10 @@ def main(argv=None):
             return 0
         if args.verbose:
             _verbose()
-        from .memory import keep_freed_memory
+        from .memory import avoid_huge_pages, keep_freed_memory
 
         keep_freed_memory()
+        avoid_huge_pages()
         _import_numba_meanwhile()
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             if not os.environ.get("LINES3D_DEBUG"):

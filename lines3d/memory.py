@@ -30,3 +30,27 @@ def keep_freed_memory() -> bool:
     ok &= mallopt(_M_TRIM_THRESHOLD, 2 ** 31 - 1)
     ok &= mallopt(_M_TOP_PAD, 64 * 1024 * 1024)
     return bool(ok)
+
+
+def avoid_huge_pages() -> bool:
+    """Stop numpy asking the kernel to back its large arrays with transparent huge pages, for the rest
+    of the process (what ``NUMPY_MADVISE_HUGEPAGE=0`` does at numpy's import, applied at run time).
+
+    numpy advises huge pages for every array of 4 MB or more. Where the kernel then compacts memory to
+    find a free 2 MB page at the first touch (transparent huge pages with ``defrag = madvise``, as on the
+    benchmark VMs), that first touch stalls: 256 MB of fresh memory took 0.08 to 5.5 s between runs
+    minutes apart, against 0.12 to 0.16 s with small pages. The ``lines3d`` command calls it (1M-face
+    run, medians of alternating runs: cold 11.8 -> 9.7 s, cached 2.71 -> 2.27 s, system time 2.6 ->
+    0.7 s); a view drawn after the first ones does not change, as it touches no fresh pages. Like
+    :func:`keep_freed_memory` it affects the whole process, so a library user opts in. Returns True if
+    numpy's setting was changed (False on a numpy without it).
+    """
+    try:
+        from numpy._core.multiarray import _set_madvise_hugepage  # numpy >= 2
+    except ImportError:
+        try:
+            from numpy.core.multiarray import _set_madvise_hugepage  # numpy 1.x
+        except ImportError:
+            return False
+    _set_madvise_hugepage(False)
+    return True

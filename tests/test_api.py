@@ -301,6 +301,19 @@ def test_camera_fit_validates():
         lines3d.Camera.fit(mesh, width=0)
 
 
+def test_avoid_huge_pages_turns_numpy_advice_off():
+    try:
+        from numpy._core.multiarray import _set_madvise_hugepage
+    except ImportError:
+        from numpy.core.multiarray import _set_madvise_hugepage
+    before = _set_madvise_hugepage(True)
+    try:
+        assert lines3d.avoid_huge_pages() is True
+        assert _set_madvise_hugepage(True) is False  # returns the setting it replaces
+    finally:
+        _set_madvise_hugepage(before)
+
+
 def test_keep_freed_memory_applies_on_glibc():
     import platform
     import sys
