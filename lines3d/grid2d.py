@@ -13,7 +13,7 @@ import numpy as np
 
 from ._jit import compile_kernels
 
-_NAMES = ("_scan_cell", "_knn", "_pairs", "_walk")
+_NAMES = ("_bucket", "_scan_cell", "_knn", "_pairs", "_walk")
 
 
 class Grid(NamedTuple):
@@ -34,17 +34,8 @@ def build(P, min_cell=0.0) -> Grid:
     P = np.ascontiguousarray(P, dtype=np.float64).reshape(-1, 2)
     if len(P) == 0:
         return Grid(P, np.zeros(0, np.int64), np.zeros(2, np.int64), 0.0, 0.0, 1.0, 1, 1)
-    lo = P.min(axis=0)
-    extent = P.max(axis=0) - lo
-    cell = max(float(min_cell), float(np.sqrt(extent[0] * extent[1] / len(P))), float(extent.max()) / 4096, 1e-12)
-    while (extent[0] / cell + 1) * (extent[1] / cell + 1) > 4 * len(P) + 1024:
-        cell *= 2
-    shape = np.floor(extent / cell).astype(np.int64) + 1
-    c = np.minimum(np.floor((P - lo) / cell).astype(np.int64), shape - 1)
-    key = c[:, 0] * shape[1] + c[:, 1]
-    order = np.argsort(key, kind="stable")
-    start = np.concatenate([[0], np.cumsum(np.bincount(key, minlength=shape[0] * shape[1]))])
-    return Grid(P, order, start, float(lo[0]), float(lo[1]), cell, int(shape[0]), int(shape[1]))
+    order, start, x0, y0, cell, nx, ny = _kernels()["_bucket"](P, float(min_cell))
+    return Grid(P, order, start, x0, y0, cell, nx, ny)
 
 
 def knn(grid: Grid, Q, k, radius=np.inf, alive=None, owner=None):
@@ -99,6 +90,35 @@ def walk(grid: Grid, p, owner, alive, next_xy, entries, stop_below):
 
 def _kernels():
     return compile_kernels(globals(), _NAMES)
+
+
+def _bucket(P, min_cell):
+    """The grid of :func:`build` over the points P (p >= 1, 2): (order, start, x0, y0, cell, nx, ny),
+    the points sorted by cell g = x * ny + y (a counting sort, so ascending within each cell)."""
+    x0, y0, x1, y1 = P[0, 0], P[0, 1], P[0, 0], P[0, 1]
+    for i in range(1, P.shape[0]):
+        x0, y0 = min(x0, P[i, 0]), min(y0, P[i, 1])
+        x1, y1 = max(x1, P[i, 0]), max(y1, P[i, 1])
+    ex, ey = x1 - x0, y1 - y0
+    cell = max(min_cell, np.sqrt(ex * ey / P.shape[0]), max(ex, ey) / 4096, 1e-12)
+    while (ex / cell + 1) * (ey / cell + 1) > 4 * P.shape[0] + 1024:
+        cell *= 2
+    nx, ny = int(np.floor(ex / cell)) + 1, int(np.floor(ey / cell)) + 1
+    key = np.empty(P.shape[0], np.int64)
+    start = np.zeros(nx * ny + 1, np.int64)
+    for i in range(P.shape[0]):
+        cx = min(int(np.floor((P[i, 0] - x0) / cell)), nx - 1)
+        cy = min(int(np.floor((P[i, 1] - y0) / cell)), ny - 1)
+        key[i] = cx * ny + cy
+        start[key[i] + 1] += 1
+    for g in range(nx * ny):
+        start[g + 1] += start[g]
+    fill = start[:-1].copy()
+    order = np.empty(P.shape[0], np.int64)
+    for i in range(P.shape[0]):
+        order[fill[key[i]]] = i
+        fill[key[i]] += 1
+    return order, start, x0, y0, cell, nx, ny
 
 
 def _scan_cell(P, order, start, g, qx, qy, r2, use_alive, alive, owner, best_d, best_j, found):

@@ -506,7 +506,8 @@ def _remove_coincident(low: Strokes, L: _Samples, high: _Samples, tol, cos_max):
     arc = arc_length(H)
     total = high.lengths[hid]
     is_open = ~H.closed[hid]
-    hkind = H.kind[hid]
+    kinds, codes = np.unique(H.kind, return_inverse=True)
+    hkind = codes.reshape(-1)[hid]
 
     X, TX = L.strokes.points, L.tangents
     first = _first_alongside(X, TX, H.points, high.tangents, arc, total, is_open, tol, cos_max)
@@ -514,9 +515,9 @@ def _remove_coincident(low: Strokes, L: _Samples, high: _Samples, tol, cos_max):
     # ignore coincident runs shorter than tol (a shallow crossing, a touch)
     sid = L.strokes.stroke_ids()
     n = len(X)
+    seg = np.linalg.norm(np.diff(X, axis=0), axis=1)  # (n - 1,) sample spacing
     if coin.any():
-        seg = np.r_[0.0, np.linalg.norm(np.diff(X, axis=0), axis=1)]
-        arc = np.cumsum(seg)
+        arc = np.cumsum(np.r_[0.0, seg])
         same_prev = np.r_[False, sid[1:] == sid[:-1]]
         same_next = np.r_[sid[1:] == sid[:-1], False]
         rs = np.flatnonzero(coin & ~(np.r_[False, coin[:-1]] & same_prev))
@@ -529,10 +530,10 @@ def _remove_coincident(low: Strokes, L: _Samples, high: _Samples, tol, cos_max):
     gone = {}
     if coin.any():
         both = coin[:-1] & coin[1:] & (sid[1:] == sid[:-1])
-        seg = np.linalg.norm(np.diff(X, axis=0), axis=1)
-        who = hkind[np.maximum(first, 0)]
-        for kk in np.unique(who[:-1][both]):
-            gone[str(kk)] = float(seg[both & (who[:-1] == kk)].sum())
+        who = hkind[np.maximum(first[:-1][both], 0)]  # codes of the kinds, not their strings: unique is 10x faster
+        along = seg[both]
+        for c in np.unique(who):
+            gone[str(kinds[c])] = float(along[who == c].sum())
     touched = np.bincount(sid[coin], minlength=len(low)) > 0 if coin.any() else np.zeros(len(low), bool)
     if not touched.any():
         return low, gone, L

@@ -92,3 +92,18 @@ def test_walk_takes_the_nearest_alive_point_each_time_like_a_brute_force_walk():
                 break
         assert taken.tolist() == want and np.array_equal(alive, live) and np.array_equal(pos, p)
         assert len(want) == 150 if stop_below == 0 else 0 < len(want) < 150  # stopped early
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_build_buckets_points_by_cell_like_a_stable_sort(seed):
+    rng = np.random.default_rng(seed)
+    P = np.round(rng.random((3000, 2)) * [300, 40], 1)  # repeated points and shared cell borders
+    P[:5] = P[0]
+    g = grid2d.build(P, min_cell=2.0)
+    assert g.cell >= 2.0 and (g.nx * g.ny) <= 4 * len(P) + 1024
+    lo = P.min(axis=0)
+    c = np.minimum(np.floor((P - lo) / g.cell).astype(np.int64), [g.nx - 1, g.ny - 1])
+    key = c[:, 0] * g.ny + c[:, 1]
+    assert (g.x0, g.y0) == tuple(lo)
+    assert np.array_equal(g.order, np.argsort(key, kind="stable"))
+    assert np.array_equal(g.start, np.r_[0, np.cumsum(np.bincount(key, minlength=g.nx * g.ny))])
