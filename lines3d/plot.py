@@ -887,9 +887,12 @@ def order(S: Strokes, origin=(0.0, 0.0), improve=True, kicks=None, neighbours=16
     reversing it) and each loop at its vertex nearest the pen (a KD-tree of the entry points). Then,
     with ``improve``, a compiled local search: 2-opt (reverse a run of strokes) and or-opt (move a run
     of 1-3 strokes, either way round) over each stroke's ``neighbours`` nearest strokes, iterated
-    ``kicks`` times from random segment swaps (default: 2.5e4 / strokes, within 25..100: on the 1M-face
-    igea drawing, 1,302 strokes, 0.34 s and 0.5% more travel than 5e4 / strokes within 50..500, which took
-    0.65 s; fixed seed, so the result is deterministic), and a last choice of each loop's start between its neighbours. A
+    ``kicks`` times from random segment swaps (default: 1.25e4 / strokes, within 12..50; fixed seed, so
+    the result is deterministic), and a last choice of each loop's start between its neighbours. The
+    default's trade, against twice the kicks (2.5e4 / strokes within 25..100): over 18 views of six
+    shared meshes (185-1,455 strokes) 0.3% more travel on average (at most 2.1%) in 0.6x the time
+    (1M-face igea, 1,302 strokes: 0.17 against 0.28 s); 5e4 / strokes within 50..500 had given 0.5%
+    less travel than that at 1.9x its time. A
     layer whose result travels further than its input order keeps the (improved) input order, so
     ordering never increases the travel.
     """
@@ -951,7 +954,7 @@ def _order_layer(S, sel, pen, improve, kicks, neighbours):
     A, B = X[a_idx].copy(), X[b_idx - 1].copy()
     A[loop] = B[loop] = X[entry[loop]]
     if improve and n > 1:
-        kicks = int(np.clip(25_000 // n, 25, 100)) if kicks is None else int(kicks)
+        kicks = int(np.clip(12_500 // n, 12, 50)) if kicks is None else int(kicks)
         for rnd in range(3):  # loops may start elsewhere once their neighbours are known: search again
             perm, flip = _improve(A, B, perm, flip, pen, _neighbours(A, B, neighbours), kicks >> rnd, seed=rnd)
             if not _rotate_loops(X, A, B, perm, flip, loop, entry, a_idx, b_idx, pen):
