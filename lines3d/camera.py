@@ -173,7 +173,7 @@ class Camera:
         The bounding sphere of the vertices (centre of the box, radius to the farthest vertex) is
         framed with ``margin`` (fraction of the image) to spare on the tighter side.
         """
-        from .mesh import as_mesh
+        from .mesh import as_mesh, column_box
 
         if projection not in PROJECTIONS:
             raise CameraError(f"projection must be one of {PROJECTIONS}, got {projection!r}")
@@ -191,10 +191,12 @@ class Camera:
         up = _vec3(up, "up")
         if np.linalg.norm(np.cross(d, up)) < 1e-6 * np.linalg.norm(up):
             up = np.array([0.0, 0.0, 1.0]) if abs(d[2]) < 0.9 else np.array([0.0, 1.0, 0.0])
-        V = mesh.vertices[mesh.referenced_vertices]
-        lo, hi = V.min(0), V.max(0)
+        V = mesh.referenced_points
+        lo, hi = column_box(V)
         center = 0.5 * (lo + hi)
-        radius = float(np.linalg.norm(V - center, axis=1).max())
+        # the farthest vertex's distance, column by column (as norm sums them: x^2 + y^2, + z^2)
+        radius = float(np.sqrt(((V[:, 0] - center[0]) ** 2 + (V[:, 1] - center[1]) ** 2
+                                + (V[:, 2] - center[2]) ** 2).max()))
         if radius == 0:
             radius = max(float(np.abs(center).max()) * 1e-6, 1e-12)
         w, h = _image_size(width, height)

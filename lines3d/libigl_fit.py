@@ -95,7 +95,10 @@ def principal_curvature(U, G, parts=None):
 
 def _slabs(U, parts):
     """(k,) slab index 0..parts-1 of each vertex: equal counts along the longest axis of the box."""
-    axis = int(np.argmax(U.max(axis=0) - U.min(axis=0)))
+    from .mesh import column_box
+
+    lo, hi = column_box(U)
+    axis = int(np.argmax(hi - lo))
     x = U[:, axis]
     cuts = np.quantile(x, np.arange(1, parts) / parts)
     return np.searchsorted(cuts, x, side="right")
