@@ -374,6 +374,21 @@ def child_precompute(spec):
     return out
 
 
+def child_libigl_call(spec):
+    """One igl.principal_curvature(radius=2) call on the mesh's smooth surface, single process: the
+    machine's speed for the CLI rows (the 8 s cold target was set when this call took 4.0 s)."""
+    import igl
+    import numpy as np
+
+    import lines3d
+
+    S = lines3d.load(spec["path"]).smooth_surface(CREASE_ANGLE)
+    V, F = np.ascontiguousarray(S.vertices), np.ascontiguousarray(S.faces)
+    t = time.perf_counter()
+    igl.principal_curvature(V, F, radius=2)
+    return {"igl_s": time.perf_counter() - t}
+
+
 def child_make_4m(spec):
     import numpy as np
     import trimesh
@@ -397,7 +412,8 @@ def child_main(spec):
         lines3d.keep_freed_memory()  # as the lines3d command does
         lines3d.avoid_huge_pages()
     task = spec["task"]
-    fn = {"perview": child_perview, "precompute": child_precompute, "make4m": child_make_4m}[task]
+    fn = {"perview": child_perview, "precompute": child_precompute, "make4m": child_make_4m,
+          "libigl_call": child_libigl_call}[task]
     res = fn(spec)
     print("RESULT " + json.dumps(res), flush=True)
 
@@ -543,7 +559,13 @@ class Bench:
         print(f"  [cli: priming run on {name}]", file=sys.stderr, flush=True)
         res["priming"] = timed_process(cmd, env)[:3]  # fills numba's on-disk cache if the code changed
         n = 2 if self.q else self.reps
-        res["runs"] = _cli_runs(cmd, env, svg, n, "cold")
+        res["igl_s"] = []
+        for half in (n // 2, n - n // 2):  # libigl's single call before and after the cold runs
+            print(f"  [cli: libigl single call on {name}]", file=sys.stderr, flush=True)
+            igl = run_child(self.args, {"task": "libigl_call", "path": str(path)})
+            if igl:
+                res["igl_s"].append(igl["igl_s"])
+            res["runs"] += _cli_runs(cmd, env, svg, half, "cold")
         res.update(self.cli_cached_runs(base, svg, env, n))
         with tempfile.TemporaryDirectory(prefix="lines3d-bench-numba-") as empty:
             print("  [cli: run with an empty numba cache (first-ever JIT compile)]", file=sys.stderr, flush=True)
@@ -588,15 +610,22 @@ class Bench:
             return
         walls = [r["wall_s"] for r in res["runs"]]
         tgt = TARGETS["cli_1M_s"]
+        igl = res.get("igl_s") or []
         table(f"CLI: `lines3d draw {res['name']} -o out.svg --lines <six>`, fresh process, wall time",
-              ["mesh", "cold s (median)", "min s", "runs", "with empty numba cache s", "target", "met?"],
+              ["mesh", "cold s (median)", "min s", "runs", "with empty numba cache s", "libigl single call s",
+               "cold / libigl call", "target", "met?"],
               [[res["name"], sec(median(walls)), sec(min(walls)), len(walls), sec(res["empty_cache"]["wall_s"]),
+                " / ".join(sec(t) for t in igl) or "-",
+                f"{median(walls) / median(igl):.2f} (target 8 / 4.0 = 2.0)" if igl else "-",
                 f"<= {tgt} s (1M)" if res["name"] == "igea_1M" else "(1M only)",
                 ("met" if median(walls) <= tgt else "not met") if res["name"] == "igea_1M" else "-"]],
               "Cold = a new process each run (interpreter start, imports, load, precompute, one view, SVG "
               "written); the numba on-disk cache is warm (an untimed priming run fills it) and so is the "
               "OS file cache. The empty-cache run points NUMBA_CACHE_DIR at an empty folder: every kernel "
-              "compiles, as on a user's very first run. Cold runs pass --no-cache (no disk cache of fields).")
+              "compiles, as on a user's very first run. Cold runs pass --no-cache (no disk cache of fields). "
+              "'libigl single call': igl.principal_curvature(radius=2) alone on the smooth surface, one "
+              "process, before and after the cold runs: the issue's 8 s was set when it took 4.0 s, and the "
+              "CLI fits half the mesh in each of 2 processes, so the ratio follows the machine's speed where the absolute figure does not.")
         self.cli_cached(res)
 
     def memory(self):
@@ -765,7 +794,10 @@ class Bench:
             rss = max(x["rss_kb"] for x in c["runs"]) * 1024 / 1e9
             big = c["name"] == "igea_1M"
             rows.append([f"CLI draw, {c['name'].split('_')[1]}, cold", "Freestyle 11.8 s", "<= 8 s (1M)",
-                         f"{w:.1f} s (empty JIT cache {c['empty_cache']['wall_s']:.1f} s)",
+                         f"{w:.1f} s (empty JIT cache {c['empty_cache']['wall_s']:.1f} s)"
+                         + (f"; libigl's single call {median(c['igl_s']):.1f} s in this run (4.0 s when the "
+                            f"target was set): {w / median(c['igl_s']):.2f}x it, target 2.0x"
+                            if c.get("igl_s") else ""),
                          f"{w / 8:.1f}x" if big else "-", mark(w <= 8) if big else "n/a"])
             if c.get("cached_runs"):
                 wc = median([x["wall_s"] for x in c["cached_runs"]])
