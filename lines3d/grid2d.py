@@ -30,7 +30,8 @@ class Grid(NamedTuple):
 
 
 def build(P, min_cell=0.0) -> Grid:
-    """A grid over P (p, 2) with about one point per cell, cells at least ``min_cell`` wide."""
+    """A grid over P (p, 2) with about one point per cell, cells at least ``min_cell`` wide (non-finite
+    points are left out of every cell)."""
     P = np.ascontiguousarray(P, dtype=np.float64).reshape(-1, 2)
     if len(P) == 0:
         return Grid(P, np.zeros(0, np.int64), np.zeros(2, np.int64), 0.0, 0.0, 1.0, 1, 1)
@@ -94,30 +95,38 @@ def _kernels():
 
 def _bucket(P, min_cell):
     """The grid of :func:`build` over the points P (p >= 1, 2): (order, start, x0, y0, cell, nx, ny),
-    the points sorted by cell g = x * ny + y (a counting sort, so ascending within each cell)."""
-    x0, y0, x1, y1 = P[0, 0], P[0, 1], P[0, 0], P[0, 1]
-    for i in range(1, P.shape[0]):
-        x0, y0 = min(x0, P[i, 0]), min(y0, P[i, 1])
-        x1, y1 = max(x1, P[i, 0]), max(y1, P[i, 1])
+    the points sorted by cell g = x * ny + y (a counting sort, so ascending within each cell).
+    Non-finite points are in no cell (queries never find them)."""
+    x0, y0, x1, y1 = np.inf, np.inf, -np.inf, -np.inf
+    m = 0
+    for i in range(P.shape[0]):
+        if np.isfinite(P[i, 0]) and np.isfinite(P[i, 1]):
+            x0, y0 = min(x0, P[i, 0]), min(y0, P[i, 1])
+            x1, y1 = max(x1, P[i, 0]), max(y1, P[i, 1])
+            m += 1
+    if m == 0:
+        return np.zeros(0, np.int64), np.zeros(2, np.int64), 0.0, 0.0, max(min_cell, 1.0), 1, 1
     ex, ey = x1 - x0, y1 - y0
-    cell = max(min_cell, np.sqrt(ex * ey / P.shape[0]), max(ex, ey) / 4096, 1e-12)
-    while (ex / cell + 1) * (ey / cell + 1) > 4 * P.shape[0] + 1024:
+    cell = max(min_cell, np.sqrt(ex * ey / m), max(ex, ey) / 4096, 1e-12)
+    while (ex / cell + 1) * (ey / cell + 1) > 4 * m + 1024:
         cell *= 2
     nx, ny = int(np.floor(ex / cell)) + 1, int(np.floor(ey / cell)) + 1
-    key = np.empty(P.shape[0], np.int64)
+    key = np.full(P.shape[0], -1, np.int64)
     start = np.zeros(nx * ny + 1, np.int64)
     for i in range(P.shape[0]):
-        cx = min(int(np.floor((P[i, 0] - x0) / cell)), nx - 1)
-        cy = min(int(np.floor((P[i, 1] - y0) / cell)), ny - 1)
-        key[i] = cx * ny + cy
-        start[key[i] + 1] += 1
+        if np.isfinite(P[i, 0]) and np.isfinite(P[i, 1]):
+            cx = min(int(np.floor((P[i, 0] - x0) / cell)), nx - 1)
+            cy = min(int(np.floor((P[i, 1] - y0) / cell)), ny - 1)
+            key[i] = cx * ny + cy
+            start[key[i] + 1] += 1
     for g in range(nx * ny):
         start[g + 1] += start[g]
     fill = start[:-1].copy()
-    order = np.empty(P.shape[0], np.int64)
+    order = np.empty(m, np.int64)
     for i in range(P.shape[0]):
-        order[fill[key[i]]] = i
-        fill[key[i]] += 1
+        if key[i] >= 0:
+            order[fill[key[i]]] = i
+            fill[key[i]] += 1
     return order, start, x0, y0, cell, nx, ny
 
 

@@ -107,3 +107,16 @@ def test_build_buckets_points_by_cell_like_a_stable_sort(seed):
     assert (g.x0, g.y0) == tuple(lo)
     assert np.array_equal(g.order, np.argsort(key, kind="stable"))
     assert np.array_equal(g.start, np.r_[0, np.cumsum(np.bincount(key, minlength=g.nx * g.ny))])
+
+
+def test_non_finite_points_are_in_no_cell():
+    P = cloud(3)
+    P[[5, 17]] = [[np.nan, 1.0], [np.inf, -np.inf]]
+    g = grid2d.build(P)
+    assert sorted(g.order.tolist()) == [i for i in range(len(P)) if i not in (5, 17)]
+    ok = np.isfinite(P).all(axis=1)
+    Q = cloud(4)[:50]
+    dist, idx = grid2d.knn(g, Q, 3)
+    ref_d, ref_i = brute_knn(np.where(ok[:, None], P, 0.0), Q, 3, ok=ok)
+    assert np.array_equal(idx, ref_i) and np.allclose(dist, ref_d)
+    assert len(grid2d.build(np.full((4, 2), np.nan)).order) == 0
