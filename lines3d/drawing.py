@@ -8,7 +8,6 @@ import numpy as np
 from .camera import Camera
 from .chain import Polylines, chain
 from .errors import CameraError, OptionError, nonnegative
-from .memory import small_pages
 from .mesh import as_mesh
 
 #: Options of :func:`extract`: name -> (default, help with units). The CLI offers each as --name.
@@ -231,7 +230,6 @@ class Drawing:
         return f"Drawing({parts})"
 
 
-@small_pages
 def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibility=True, **options) -> Drawing:
     """Extract the line drawing of ``mesh`` seen by ``camera``.
 

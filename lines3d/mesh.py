@@ -11,7 +11,6 @@ from functools import cached_property
 import numpy as np
 
 from .errors import MeshError, MeshFileError
-from .memory import small_pages
 
 log = logging.getLogger("lines3d")
 log.addHandler(logging.NullHandler())  # a library logs; the application decides what is shown
@@ -613,7 +612,6 @@ class Mesh:
         return self._kept("feature_edges", lambda d: FeatureEdges.from_arrays(self, d),
                           lambda: FeatureEdges.of(self, crease_angle), crease_angle=float(crease_angle))
 
-    @small_pages
     def curvature(self, crease_angle, smoothing):
         """Curvature of the smooth surface, computed once per (crease_angle, smoothing) and cached.
 
@@ -848,7 +846,6 @@ def _orient(mesh):
     return flips, ncomp, reversed_closed, int(still.sum())
 
 
-@small_pages
 def repair(mesh, *, weld=True, drop_degenerate=True, drop_duplicates=True, orient=True):
     """Clean a mesh for drawing: a new Mesh (or ``mesh`` itself when nothing changes) and a report.
 
@@ -1021,7 +1018,6 @@ def _from_trimesh(obj) -> Mesh:
 FORMATS = ("obj", "ply", "off", "stl", "glb")
 
 
-@small_pages
 def load(path, cache=None) -> Mesh:
     """Load a triangle mesh file (.obj, .ply, .off, .stl or .glb), keeping the vertex order.
 

@@ -301,66 +301,17 @@ def test_camera_fit_validates():
         lines3d.Camera.fit(mesh, width=0)
 
 
-def _huge_page_advice():
-    """numpy's current huge-page advice setting (read by setting it back)."""
-    from lines3d.memory import _madvise_setter
-
-    setter = _madvise_setter()
-    value = setter(True)
-    setter(value)
-    return value
-
-
-@pytest.fixture
-def advice_on():
-    from lines3d.memory import _madvise_setter
-
-    setter = _madvise_setter()
-    before = setter(True)
-    yield setter
-    setter(before)
-
-
-def test_lines3d_calls_run_without_huge_page_advice_and_restore_it(advice_on):
-    from lines3d import memory
-
-    seen = []
-    probe = memory.small_pages(lambda: seen.append(_huge_page_advice()))
-    nested = memory.small_pages(lambda: (probe(), seen.append(_huge_page_advice())))
-    probe()
-    nested()
-    assert seen == [False, False, False] and _huge_page_advice() is True
-
-    @memory.small_pages
-    def fails():
-        raise ValueError("boom")
-
-    with pytest.raises(ValueError):
-        fails()
-    assert _huge_page_advice() is True
-    advice_on(False)  # a caller that turned it off keeps it off
-    probe()
-    assert _huge_page_advice() is False
-
-
-def test_avoid_huge_pages_lasts_even_when_called_inside_a_lines3d_call(advice_on):
-    from lines3d import memory
-
-    assert memory.small_pages(lines3d.avoid_huge_pages)() is True
-    assert _huge_page_advice() is False
-    advice_on(True)
-    assert lines3d.avoid_huge_pages() is True and _huge_page_advice() is False
-
-
-def test_extract_runs_without_huge_page_advice(advice_on, monkeypatch):
-    from lines3d import drawing
-
-    seen = []
-    real = drawing._chained
-    monkeypatch.setattr(drawing, "_chained", lambda *a: (seen.append(_huge_page_advice()), real(*a))[1])
-    mesh = lines3d.examples.mesh("torus")
-    lines3d.extract(mesh, lines3d.Camera.fit(mesh), lines=["contours"])
-    assert seen == [False] and _huge_page_advice() is True
+def test_avoid_huge_pages_turns_numpy_advice_off():
+    try:
+        from numpy._core.multiarray import _set_madvise_hugepage
+    except ImportError:
+        from numpy.core.multiarray import _set_madvise_hugepage
+    before = _set_madvise_hugepage(True)
+    try:
+        assert lines3d.avoid_huge_pages() is True
+        assert _set_madvise_hugepage(True) is False  # returns the setting it replaces
+    finally:
+        _set_madvise_hugepage(before)
 
 
 def test_keep_freed_memory_applies_on_glibc():
