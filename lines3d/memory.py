@@ -39,7 +39,7 @@ def avoid_huge_pages() -> bool:
     numpy advises huge pages for every array of 4 MB or more. Where the kernel then compacts memory to
     find a free 2 MB page at the first touch (transparent huge pages with ``defrag = madvise``, as on the
     benchmark VMs), that first touch stalls: 256 MB of fresh memory took 0.08 to 5.5 s between runs
-    minutes apart, against 0.12 to 0.16 s with small pages. The ``lines3d`` command calls it (1M-face
+    minutes apart, against 0.11 to 0.23 s with small pages. The ``lines3d`` command calls it (1M-face
     run, medians of alternating runs: cold 11.8 -> 9.7 s, cached 2.71 -> 2.27 s, system time 2.6 ->
     0.7 s). In the API, a cold 1M ``load`` took 3.97 -> 1.91 s and ``Mesh.curvature`` 12.4 -> 8.7 s with
     the advice off. A view drawn after the first ones did not change with :func:`keep_freed_memory`
