@@ -9,7 +9,7 @@ import numpy as np
 from ._jit import compile_kernels
 
 _NAMES = ("_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths",
-          "_unit_rows", "_vertex_faces", "_ring_faces", "_edge_faces", "_split_edges")
+          "_unit_rows", "_vertex_faces", "_ring_faces", "_edge_faces", "_side", "_split_edges")
 #: Buckets (half-edges leaving one vertex) longer than this are sorted with a merge sort, not by insertion.
 _INSERTION_MAX = 32
 
@@ -256,6 +256,11 @@ def _edge_faces(faces, order, count, edge_faces, consistent):
         pos += count[e]
 
 
+def _side(face_edges, f, i):
+    """The corner k of face f whose side (corner k to k + 1) is edge i."""
+    return 0 if face_edges[f, 0] == i else (1 if face_edges[f, 1] == i else 2)
+
+
 def _split_edges(sfaces, face_edges, edge_faces, count, out_face_edges, out_edges, out_count):
     """The edges of ``sfaces`` (m, 3), a mesh's faces with its vertices split (the smooth surface), from
     the mesh's ``face_edges`` (m, 3), ``edge_faces`` (e, 2) and ``count`` (e,) (every count <= 2).
@@ -269,7 +274,7 @@ def _split_edges(sfaces, face_edges, edge_faces, count, out_face_edges, out_edge
     nxt = ne
     for i in range(ne):
         f0 = edge_faces[i, 0]
-        k0 = 0 if face_edges[f0, 0] == i else (1 if face_edges[f0, 1] == i else 2)
+        k0 = _side(face_edges, f0, i)
         a, b = sfaces[f0, k0], sfaces[f0, (k0 + 1) % 3]
         lo, hi = min(a, b), max(a, b)
         out_edges[i, 0], out_edges[i, 1] = lo, hi
@@ -277,7 +282,7 @@ def _split_edges(sfaces, face_edges, edge_faces, count, out_face_edges, out_edge
         out_count[i] = count[i]
         if count[i] == 2:
             f1 = edge_faces[i, 1]
-            k1 = 0 if face_edges[f1, 0] == i else (1 if face_edges[f1, 1] == i else 2)
+            k1 = _side(face_edges, f1, i)
             c, d = sfaces[f1, k1], sfaces[f1, (k1 + 1) % 3]
             if min(c, d) == lo and max(c, d) == hi:
                 out_face_edges[f1, k1] = i
