@@ -35,6 +35,11 @@ def column_box(P):
             np.array([P[:, i].max() for i in range(P.shape[1])]))
 
 
+def _distinct_corners(F):
+    """(m,) bool: the faces F (m, 3) whose three vertex indices differ."""
+    return (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 2] != F[:, 0])
+
+
 def _frozen(a):
     a = np.ascontiguousarray(a)
     a.flags.writeable = False
@@ -74,7 +79,7 @@ def _split_topology(mesh, faces):
     from .meshkernels import compiled
 
     count, F = mesh.edge_face_count, mesh.faces
-    if (count > 2).any() or ((F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])).any():
+    if (count > 2).any() or not _distinct_corners(F).all():
         return None
     e = len(count)
     face_edges, edges, edge_count = np.empty((len(F), 3), np.int64), np.empty((2 * e, 2), np.int64), \
@@ -903,7 +908,7 @@ def repair(mesh, *, weld=True, drop_degenerate=True, drop_duplicates=True, orien
             F = canonical[F]
     keep = np.ones(len(F), bool)
     if drop_degenerate:
-        keep = (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 2] != F[:, 0])
+        keep = _distinct_corners(F)
         degenerate = int((~keep).sum())
     if drop_duplicates:
         order, repeat = _face_keys_order(F, n)
