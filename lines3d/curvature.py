@@ -1091,8 +1091,9 @@ def _adjacency(F, n):
     ptr = count.copy()
     _running_sum(ptr)
     nbr = np.empty(ptr[-1], np.int32)
-    for v in prange(n):
-        nbr[ptr[v] : ptr[v + 1]] = cand[slot[v] : slot[v] + ptr[v + 1] - ptr[v]]
+    for v in prange(n):  # element loops, not slice assignment: its shape check would add seconds to the
+        for t in range(ptr[v + 1] - ptr[v]):  # first-ever compile (the error message's string formatting)
+            nbr[ptr[v] + t] = cand[slot[v] + t]
     return ptr, nbr
 
 

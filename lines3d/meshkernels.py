@@ -8,7 +8,7 @@ import numpy as np
 
 from ._jit import compile_kernels
 
-_NAMES = ("_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths",
+_NAMES = ("_merge_sort_by", "_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths",
           "_unit_rows", "_vertex_faces", "_ring_faces", "_edge_faces", "_side", "_split_edges")
 #: Buckets (half-edges leaving one vertex) longer than this are sorted with a merge sort, not by insertion.
 _INSERTION_MAX = 32
@@ -17,6 +17,27 @@ _INSERTION_MAX = 32
 def compiled():
     """Compile (or load from the disk cache) the kernels; returns this module's namespace."""
     return compile_kernels(globals(), _NAMES)
+
+
+def _merge_sort_by(order, s, e, key):
+    """Stable bottom-up merge sort of order[s:e] by key[order[i]]. Plain loops: numba's np.argsort and
+    slice assignment would add seconds to the first-ever compile (their error paths format strings)."""
+    tmp = np.empty(e - s, np.int64)
+    width = 1
+    while width < e - s:
+        for lo in range(s, e, 2 * width):
+            mid, end = min(lo + width, e), min(lo + 2 * width, e)
+            i, j = lo, mid
+            for o in range(lo, end):
+                if j >= end or (i < mid and key[order[i]] <= key[order[j]]):  # ties from the left: stable
+                    tmp[o - s] = order[i]
+                    i += 1
+                else:
+                    tmp[o - s] = order[j]
+                    j += 1
+        for t in range(s, e):
+            order[t] = tmp[t - s]
+        width *= 2
 
 
 def _edge_sort(faces, n, order, inverse, edges, count):
@@ -53,12 +74,7 @@ def _edge_sort(faces, n, order, inverse, edges, count):
     for v in range(n):
         s, e = start[v], start[v + 1]
         if e - s > _INSERTION_MAX:
-            keys = np.empty(e - s, np.int64)
-            for i in range(s, e):
-                keys[i - s] = hi[order[i]]
-            idx = np.argsort(keys, kind="mergesort")  # stable
-            sorted_h = order[s:e][idx].copy()
-            order[s:e] = sorted_h
+            _merge_sort_by(order, s, e, hi)
             continue
         for i in range(s + 1, e):  # stable insertion sort by hi
             x = order[i]

@@ -1040,7 +1040,7 @@ def _improve(A, B, perm, flip, pen, nbr, kicks, seed=0):
 # The ordering kernels: plain Python until _compiled() replaces each by its numba compilation
 # (cached on disk), so importing this module does not import numba.
 _KERNELS = ("_sxy", "_exy", "_d", "_cost", "_reverse", "_relocate", "_touch", "_try_item", "_local_search", "_next",
-            "_kicks", "_point_polyline_distance", "_first_alongside_of")
+            "_copy_order", "_kicks", "_point_polyline_distance", "_first_alongside_of")
 
 
 def _compiled():
@@ -1277,6 +1277,13 @@ def _next(state):
     return x * np.uint64(0x2545F4914F6CDD1D)
 
 
+def _copy_order(perm, flip, to_perm, to_flip):
+    """to_perm[:] = perm and to_flip[:] = flip, as element loops: numba's slice assignment checks shapes
+    with an error message whose string formatting adds seconds to the first-ever compile."""
+    for t in range(perm.shape[0]):
+        to_perm[t], to_flip[t] = perm[t], flip[t]
+
+
 def _kicks(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touched, tmp_p, tmp_f, kicks, seed,
            bperm, bflip):
     """The compiled iterated local search: a local search, then ``kicks`` rounds of a random swap of
@@ -1287,8 +1294,7 @@ def _kicks(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touched, tmp
     if n < 8 or kicks <= 0:
         return
     best = _cost(A, B, perm, flip, pen, has_pen)
-    bperm[:] = perm
-    bflip[:] = flip
+    _copy_order(perm, flip, bperm, bflip)
     state = np.empty(1, np.uint64)
     state[0] = seed if seed != 0 else np.uint64(1)
     span = min(50, n // 3)
@@ -1312,11 +1318,9 @@ def _kicks(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touched, tmp
         c = _cost(A, B, perm, flip, pen, has_pen)
         if c < best - 1e-9:
             best = c
-            bperm[:] = perm
-            bflip[:] = flip
+            _copy_order(perm, flip, bperm, bflip)
         else:
-            perm[:] = bperm
-            flip[:] = bflip
+            _copy_order(bperm, bflip, perm, flip)
             for t in range(n):
                 pos[perm[t]] = t
 
