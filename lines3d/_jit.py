@@ -18,6 +18,7 @@ work is not measured by their first argument (the rasterizer's includes the whol
 from __future__ import annotations
 
 import functools
+import logging
 import threading
 import types
 
@@ -100,6 +101,23 @@ def jit(func, parallel=False, inline=False):
 
 #: False: load cached kernels through numba's own path (the tests compare the two).
 QUICK_LOAD = True
+#: Called (no arguments) once per process, before the first kernel that numba's disk cache does not
+#: hold compiles: the first run after installing compiles every kernel it uses (about a minute for the
+#: built-in example here, longer with a large mesh's parallel builds). The CLI shows it on its
+#: progress bar; it is also logged (logger ``"lines3d"``, INFO).
+on_first_compile = None
+_announced = False
+
+
+def _compiling():
+    global _announced
+    if _announced:
+        return
+    _announced = True
+    logging.getLogger("lines3d").info("compiling numba kernels (the first run after installing; later runs "
+                                      "load them from numba's disk cache)")
+    if on_first_compile is not None:
+        on_first_compile()
 
 
 def _load_without_refresh(dispatcher):
@@ -133,9 +151,13 @@ def _quick_cache_class():
     class QuickLoadCache(FunctionCache):
         def load_overload(self, sig, target_context):
             if not QUICK_LOAD:
-                return super().load_overload(sig, target_context)
-            rtsys.initialize(target_context)
-            with self._guard_against_spurious_io_errors():
-                return self._load_overload(sig, target_context)
+                out = super().load_overload(sig, target_context)
+            else:
+                rtsys.initialize(target_context)
+                with self._guard_against_spurious_io_errors():
+                    out = self._load_overload(sig, target_context)
+            if out is None:  # not in the cache: numba compiles it next
+                _compiling()
+            return out
 
     return QuickLoadCache

@@ -324,12 +324,23 @@ class _Progress:
                             ncols=min(size.columns, 100), nrows=size.lines,
                             bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}]")
             self._pending = 0
+            self._text = self._note = ""
+            from . import _jit
+
+            _jit.on_first_compile = self._compiling
+
+    def _compiling(self):
+        """From the first kernel compile on (the first run after installing), every stage says so."""
+        self._note = " (first run: compiling, about a minute)"
+        self.bar.set_description_str(self._text + self._note)
+        self.bar.refresh()
 
     def stage(self, text):
         if self.bar is not None:
             self.bar.update(self._pending)
             self._pending = 1
-            self.bar.set_description_str(text)
+            self._text = text
+            self.bar.set_description_str(text + self._note)
 
     def done(self):
         if self.bar is not None:
@@ -351,6 +362,9 @@ class _Progress:
 
     def close(self):
         if self.bar is not None:
+            from . import _jit
+
+            _jit.on_first_compile = None
             self.bar.close()
 
 

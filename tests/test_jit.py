@@ -51,3 +51,32 @@ def test_cached_kernels_load_without_a_refresh_and_draw_the_same():
     # imports scipy.linalg (0.2 s): np.cumsum and the array reductions live there
     assert not quick["arraymath"] and stock["arraymath"]
     assert sum(len(p) for p in quick["points"].values()) > 500  # there is a drawing to compare
+
+
+def _twice(x):
+    return 2 * x
+
+
+def _thrice(x):
+    return 3 * x
+
+
+def test_the_first_compile_of_a_process_is_announced_once(tmp_path, monkeypatch, caplog):
+    """A kernel missing from numba's disk cache calls _jit.on_first_compile (the CLI's progress bar shows
+    it) and logs once per process; a kernel loaded from the cache does not."""
+    import logging
+
+    import numba
+
+    from lines3d import _jit
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))  # an empty cache: every kernel compiles
+    monkeypatch.setattr(_jit, "_announced", False)
+    calls = []
+    monkeypatch.setattr(_jit, "on_first_compile", lambda: calls.append(1))
+    with caplog.at_level(logging.INFO, logger="lines3d"):
+        assert _jit.jit(_twice)(3) == 6 and calls == [1]
+        assert _jit.jit(_thrice)(3) == 9 and calls == [1], "once per process"
+    assert sum("compiling numba kernels" in r.getMessage() for r in caplog.records) == 1
+    monkeypatch.setattr(_jit, "_announced", False)
+    assert _jit.jit(_twice)(4) == 8 and calls == [1], "loaded from the cache: no compile, no call"
