@@ -599,8 +599,8 @@ class Bench:
               [[res["name"], sec(median(walls)), sec(min(walls)), len(walls), sec(res["cache_fill"][0]),
                 f"{res['cache_bytes'] / 1e6:.0f}", "<= 2 s (1M)" if big else "(1M only)",
                 ("met" if median(walls) <= 2 else "not met") if big else "-"]],
-              "The first run with an empty cache folder computes and stores the parsed file, the repair, edges, "
-              "dihedral angles, smooth surface, curvature and vertex-to-face lists (untimed here: 'cache-filling "
+              "The first run with an empty cache folder computes and stores the parsed file, the repair, the "
+              "smooth surface, curvature, feature edges and vertex-to-face lists (untimed here: 'cache-filling "
               "run'); the timed runs load them (memory-mapped .npz; the file is read and hashed, not parsed) and "
               "do the rest as a cold run does: one view, SVG.")
 

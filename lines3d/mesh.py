@@ -394,7 +394,7 @@ class Mesh:
 
         self._disk_cache = diskcache.resolve(cache)
 
-    def _from_disk(self, kind, build=None, **options):
+    def _from_disk(self, kind, build, **options):
         """``(build(entry), None)`` on a disk-cache hit, else ``(None, (cache, key))`` to store
         the computed value under (``(None, None)`` without a disk cache). An entry that does
         not fit this mesh is deleted and counts as a miss."""
@@ -404,8 +404,6 @@ class Mesh:
         if "digest" not in self._cache:
             self._cache["digest"] = cache.digest(self.vertices, self.faces)
         key = cache.key(kind, self._cache["digest"], **options)
-        if build is None:  # one float array of one value per edge
-            build = lambda d: _frozen(_fits(d["angles"], (len(self.edges),), None, "angles"))  # noqa: E731
         got = cache.load(key, build)
         return (got, None) if got is not None else (None, (cache, key))
 
@@ -496,25 +494,10 @@ class Mesh:
     # --- topology -----------------------------------------------------------------
     @cached_property
     def _topology(self):
-        names = ("edges", "face_edges", "count", "edge_faces", "consistent")
-        got, store = self._from_disk("topology", lambda d: self._topology_from(d, names))
-        if got is None:
-            got = self._compute_topology()
-            if store:
-                store[0].put(store[1], dict(zip(names, got)))
-        return got
-
-    def _topology_from(self, d, names):
-        m, e = len(self.faces), len(d["edges"])
-        shapes = dict(edges=((e, 2), len(self.vertices)), face_edges=((m, 3), e), count=((e,), 3 * m + 1),
-                      edge_faces=((e, 2), m))
-        out = [_frozen(_fits(d[k], *shapes[k], k, low=-1 if k == "edge_faces" else 0)) for k in names[:4]]
-        consistent = np.asarray(d["consistent"])
-        if consistent.shape != (e,) or consistent.dtype != bool:
-            raise ValueError("consistent: not (e,) bool")
-        return tuple(out) + (_frozen(consistent),)
-
-    def _compute_topology(self):
+        """(edges, face_edges, count, edge_faces, consistent). Not kept in the disk cache: what a cached
+        drawing needs of it is in the smooth-surface and feature-edge entries, and only a new crease angle
+        (which recomputes the curvature, seconds) needs it again; at 1M faces it would be 91 MB of the
+        cache's 1 GB and 0.1 s of writing, against 0.35 s to recompute."""
         from .meshkernels import compiled
 
         edges, face_edges, count, order = _edge_topology(self.faces, with_order=True)
@@ -556,19 +539,13 @@ class Mesh:
         squared mean edge length) has no reliable normal, so its edges get 0 too: a needle
         face along an edge would otherwise draw that edge as a crease.
         """
-        got, store = self._from_disk("dihedral")
-        if got is not None:
-            return got
         from .meshkernels import compiled
 
         consistent = self._topology[4]  # False where the two faces wind the same way: compare -n2
         angles = np.empty(len(self.edges))
         compiled()["_dihedral"](self.face_normals, self.face_areas, self.edge_faces, consistent,
                                 SLIVER_AREA * self.mean_edge_length ** 2, angles)
-        angles = _frozen(angles)
-        if store:
-            store[0].put(store[1], {"angles": angles})
-        return angles
+        return _frozen(angles)
 
     def crease_edges(self, angle):
         """(e,) bool: two-face edges whose dihedral deviation exceeds ``angle`` degrees."""

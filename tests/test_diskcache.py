@@ -52,12 +52,12 @@ def test_a_surface_that_splits_or_drops_vertices_round_trips(shape, tmp_path):
 def test_second_mesh_loads_instead_of_computing(torus, tmp_path):
     cache = DiskCache(tmp_path)
     first = cached_mesh(*torus, cache).curvature(45.0, 2.0)
-    assert (cache.hits, cache.misses, cache.writes) == (0, 4, 4)  # edges, dihedral angles, smooth surface, curvature
+    assert (cache.hits, cache.misses, cache.writes) == (0, 2, 2)  # smooth surface, curvature (no edge topology)
     computed = Curvature.computed
     mesh = cached_mesh(*torus, cache)
     again = mesh.curvature(45.0, 2.0)
     assert Curvature.computed == computed, "a hit must not recompute curvature"
-    assert (cache.hits, cache.misses, cache.writes) == (2, 4, 4)  # the surface holds what needs edges
+    assert (cache.hits, cache.misses, cache.writes) == (2, 2, 2)  # the surface holds what needs edges
     for name in ("k1", "k2", "e1", "e2", "C"):
         assert np.array_equal(getattr(again, name), getattr(first, name)), name
     assert again.feature_size == first.feature_size
@@ -69,7 +69,7 @@ def test_second_mesh_loads_instead_of_computing(torus, tmp_path):
     for name in ("edges", "face_edges", "edge_face_count", "edge_faces", "dihedral_angles"):
         a, b = getattr(third, name), getattr(fresh, name)
         assert a.dtype == b.dtype and np.array_equal(a, b) and not a.flags.writeable, name
-    assert np.array_equal(third._topology[4], fresh._topology[4]) and cache.hits == 4
+    assert np.array_equal(third._topology[4], fresh._topology[4]) and cache.hits == 2  # computed, not read
     # the same drawing, byte for byte
     cam = lines3d.Camera.fit(mesh, direction=(0.3, 0.5, 1))
     kinds = ["contours", "suggestive_contours", "ridges", "apparent_ridges"]
@@ -97,12 +97,12 @@ def test_any_change_is_a_new_key(torus, tmp_path):
 
     W = V.copy()
     W[7, 1] = np.nextafter(W[7, 1], np.inf)  # one ulp of one coordinate
-    assert misses(W, F) == 4
+    assert misses(W, F) == 2  # the smooth surface and the curvature
     G = F.copy()
     G[3] = G[3, [1, 2, 0]]  # the same triangle, its corners listed from another one
-    assert misses(V, G) == 4
+    assert misses(V, G) == 2
     assert misses(V, F, smoothing=1.5) == 1  # the smooth surface does not depend on smoothing
-    assert misses(V, F, angle=30.0) == 2  # the edges and dihedral angles do not depend on it
+    assert misses(V, F, angle=30.0) == 2
     assert misses(V, F) == 0
     assert Curvature.computed == computed + 4
     key = DiskCache.key("curvature", DiskCache.digest(V, F), crease_angle=45.0, smoothing=2.0)
@@ -199,8 +199,8 @@ def test_load_caches_the_repair_too(tmp_path, monkeypatch):
     trimesh.Trimesh(V, F, process=False).export(path)
     cache = DiskCache(tmp_path / "cache")
     first = lines3d.load(path, cache=cache)
-    # flipped back; stored: the repair's edges, the repair, the parsed file
-    assert not np.array_equal(first.faces, F) and cache.writes == 3
+    # flipped back; stored: the repair, the parsed file (not the repair's edge topology)
+    assert not np.array_equal(first.faces, F) and cache.writes == 2
 
     def no_repair(*a, **k):
         raise AssertionError("repair or parse ran on a cache hit")
@@ -302,10 +302,10 @@ def test_cli_uses_the_cache_unless_told_not_to(tmp_path):
     plain = draw("--no-cache")
     assert entries(tmp_path / "default") == []
     assert draw() == plain
-    # the parsed file, repair, edges, dihedral angles, smooth surface, curvature, feature edges, solid
-    assert len(entries(tmp_path / "default")) == 8
+    # the parsed file, repair, smooth surface, curvature, feature edges, solid
+    assert len(entries(tmp_path / "default")) == 6
     assert draw() == plain  # from the cache: the same bytes
-    assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 8
+    assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 6
 
 
 def test_edge_lines_from_the_cache_need_no_edge_topology(tmp_path):
