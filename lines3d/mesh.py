@@ -717,67 +717,30 @@ class RepairReport:
         return out
 
 
-def _mix(x):
-    """splitmix64's finalizer: every input bit reaches every output bit (uint64 arrays)."""
-    x = x ^ (x >> np.uint64(30))
-    x = x * np.uint64(0xBF58476D1CE4E5B9)
-    x = x ^ (x >> np.uint64(27))
-    x = x * np.uint64(0x94D049BB133111EB)
-    return x ^ (x >> np.uint64(31))
+def _first_equal_rows(R, unordered=False):
+    """(k,) int: for each row of R (k, 3) (any 8-byte dtype), the lowest row index with the same bits
+    (with ``unordered``, the same three values in any order)."""
+    from .meshkernels import compiled
+
+    out = np.empty(len(R), np.int64)
+    compiled()["_first_equal_rows"](np.ascontiguousarray(R).view(np.uint64), bool(unordered), out)
+    return out
 
 
 def _weld_map(V, referenced):
     """(n,) int: each referenced vertex -> the first referenced vertex at its exact position
-    (itself when unique); unreferenced vertices map to themselves.
-
-    Rows are hashed from their bit patterns and sorted once; rows in a run of equal hashes
-    are compared exactly, and only runs that hold a hash collision are sorted row-wise.
-    """
-    n = len(V)
-    canonical = np.arange(n)
+    (itself when unique); unreferenced vertices map to themselves. Positions compare by their bits,
+    after + 0.0, so that -0.0 and 0.0 weld."""
+    canonical = np.arange(len(V))
     ref = np.flatnonzero(referenced)
-    k = len(ref)
-    if k < 2:
-        return canonical
-    bits = np.ascontiguousarray(V[ref] + 0.0).view(np.uint64)  # + 0.0: -0.0 and 0.0 weld
-    with np.errstate(over="ignore"):
-        h = _mix(_mix(_mix(bits[:, 0]) ^ bits[:, 1]) ^ bits[:, 2])
-    order = np.argsort(h, kind="stable")  # stable: each run of equal hashes in vertex order
-    hs = h[order]
-    start = np.ones(k, bool)
-    start[1:] = hs[1:] != hs[:-1]
-    if start.all():
-        return canonical
-    run = np.cumsum(start) - 1
-    first = order[start][run]  # the lowest row of each hash run
-    local = np.empty(k, np.int64)
-    local[order] = first
-    differ = np.any(bits[order] != bits[first], axis=1)  # a hash collision, rare
-    if differ.any():  # sort out the runs that hold collisions exactly
-        idx = np.sort(order[np.isin(run, run[differ])])
-        sub = bits[idx]
-        o = np.lexsort((idx, sub[:, 2], sub[:, 1], sub[:, 0]))  # equal rows together, lowest index first
-        s = sub[o]
-        new = np.ones(len(o), bool)
-        new[1:] = np.any(s[1:] != s[:-1], axis=1)
-        local[idx[o]] = idx[o][new][np.cumsum(new) - 1]
-    canonical[ref] = ref[local]
+    if len(ref) >= 2:
+        canonical[ref] = ref[_first_equal_rows(np.asarray(V[ref], np.float64) + 0.0)]
     return canonical
 
 
-def _face_keys_order(F, n):
-    """Sort order of the faces by their sorted vertex triple, and whether each is a repeat of the previous."""
-    S = np.sort(F, axis=1)
-    if n < 2_000_000:  # n^3 fits an int64
-        key = (S[:, 0] * n + S[:, 1]) * n + S[:, 2]
-        order = np.argsort(key, kind="stable")
-        ks = key[order]
-        repeat = np.r_[False, ks[1:] == ks[:-1]]
-    else:
-        order = np.lexsort((S[:, 2], S[:, 1], S[:, 0]))
-        s = S[order]
-        repeat = np.r_[False, np.all(s[1:] == s[:-1], axis=1)]
-    return order, repeat
+def _repeated_faces(F):
+    """(m,) bool: faces with the same three corners (in any order) as an earlier face."""
+    return _first_equal_rows(np.asarray(F, np.int64), unordered=True) != np.arange(len(F))
 
 
 #: An open component is turned outward by its signed volume (about its centroid) when that is at least
@@ -888,9 +851,7 @@ def repair(mesh, *, weld=True, drop_degenerate=True, drop_duplicates=True, orien
         keep = _distinct_corners(F)
         degenerate = int((~keep).sum())
     if drop_duplicates:
-        order, repeat = _face_keys_order(F, n)
-        dup = np.zeros(len(F), bool)
-        dup[order[repeat]] = True  # stable sort: the first of equal faces is not a repeat
+        dup = _repeated_faces(F)  # the first of equal faces is not a repeat
         if drop_degenerate:
             dup &= keep  # counted once, as degenerate
         duplicate = int(dup.sum())

@@ -8,7 +8,7 @@ import numpy as np
 
 from ._jit import compile_kernels
 
-_NAMES = ("_merge_sort_by", "_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths",
+_NAMES = ("_mix", "_sorted3", "_first_equal_rows", "_merge_sort_by", "_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths",
           "_unit_rows", "_vertex_faces", "_ring_faces", "_edge_faces", "_side", "_split_edges")
 #: Buckets (half-edges leaving one vertex) longer than this are sorted with a merge sort, not by insertion.
 _INSERTION_MAX = 32
@@ -17,6 +17,56 @@ _INSERTION_MAX = 32
 def compiled():
     """Compile (or load from the disk cache) the kernels; returns this module's namespace."""
     return compile_kernels(globals(), _NAMES)
+
+
+def _mix(x):
+    """splitmix64's finalizer (uint64): every input bit reaches every output bit."""
+    x = x ^ (x >> np.uint64(30))
+    x = x * np.uint64(0xBF58476D1CE4E5B9)
+    x = x ^ (x >> np.uint64(27))
+    x = x * np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
+
+
+def _sorted3(R, i):
+    a, b, c = R[i, 0], R[i, 1], R[i, 2]
+    if a > b:
+        a, b = b, a
+    if b > c:
+        b, c = c, b
+    if a > b:
+        a, b = b, a
+    return a, b, c
+
+
+def _first_equal_rows(R, unordered, out):
+    """out[i] = the lowest j with row R[j] == R[i] exactly (R (k, 3) uint64; out (k,) int64); with
+    ``unordered``, rows compare as sets of three (each row's values sorted first).
+
+    One pass in row order over an open-addressing hash table (linear probing, at most half full):
+    expected linear time, where sorting the rows took 0.1-0.3 s at 1M rows."""
+    k = R.shape[0]
+    size = 2
+    while size < 2 * k:
+        size *= 2
+    table = np.empty(size, np.int64)
+    for t in range(size):
+        table[t] = -1
+    mask = np.uint64(size - 1)
+    for i in range(k):
+        a, b, c = _sorted3(R, i) if unordered else (R[i, 0], R[i, 1], R[i, 2])
+        slot = _mix(_mix(_mix(a) ^ b) ^ c) & mask
+        while True:
+            j = table[slot]
+            if j < 0:
+                table[slot] = i
+                out[i] = i
+                break
+            x, y, z = _sorted3(R, j) if unordered else (R[j, 0], R[j, 1], R[j, 2])
+            if x == a and y == b and z == c:
+                out[i] = j
+                break
+            slot = (slot + np.uint64(1)) & mask
 
 
 def _merge_sort_by(order, s, e, key):

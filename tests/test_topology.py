@@ -111,3 +111,30 @@ def test_smooth_surface_topology_falls_back_on_non_manifold_edges():
     F = np.concatenate([F, [[F[0, 0], F[0, 1], len(V) - 1]]])  # a fin: three faces on one edge
     mesh = Mesh(V, F)
     assert (mesh.edge_face_count > 2).any() and _split_topology(mesh, mesh.smooth_surface(30.0).faces) is None
+
+
+def _first_by_unique(rows):
+    """The lowest index of each row's value, from np.unique (which reports first occurrences)."""
+    _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    return first[inverse.reshape(-1)]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_weld_and_repeated_faces_equal_np_unique(seed):
+    """The hashed one-pass duplicate finders (meshkernels._first_equal_rows) against np.unique: welding
+    maps each referenced vertex to the first referenced one at its bits (-0.0 welds with 0.0, NaN rows
+    with equal bits weld); a face is a repeat when an earlier face has the same corners in any order."""
+    from lines3d.mesh import _repeated_faces, _weld_map
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 4000))
+    V = rng.integers(0, 7, (n, 3)) * rng.choice([1.0, -1.0], (n, 3))  # many coincident rows and -0.0
+    V[rng.integers(0, n, n // 7)] = np.nan
+    used = rng.random(n) < 0.8
+    ref = np.flatnonzero(used)
+    want = np.arange(n)
+    want[ref] = ref[_first_by_unique((V[ref] + 0.0).view(np.uint64))]
+    np.testing.assert_array_equal(_weld_map(V, used), want)
+    F = rng.integers(0, int(rng.integers(3, 12)), (int(rng.integers(1, 4000)), 3))
+    np.testing.assert_array_equal(_repeated_faces(F), _first_by_unique(np.sort(F, axis=1)) != np.arange(len(F)))
+    assert _repeated_faces(F).any() and not _repeated_faces(F).all()
