@@ -101,26 +101,21 @@ def _edge_sort(faces, n, order, inverse, edges, count):
     the number of distinct keys (edges). ``n``: number of vertices (every index < n).
     """
     m3 = 3 * faces.shape[0]
-    lo = np.empty(m3, np.int64)
-    hi = np.empty(m3, np.int64)
+    hi = np.empty(m3, np.int64)  # the higher vertex of each half-edge; the lower one is its bucket
+    start = np.zeros(n + 1, np.int64)
     for f in range(faces.shape[0]):
         for k in range(3):
             a, b = faces[f, k], faces[f, (k + 1) % 3]
-            h = 3 * f + k
-            if a < b:
-                lo[h], hi[h] = a, b
-            else:
-                lo[h], hi[h] = b, a
-    start = np.zeros(n + 1, np.int64)
-    for h in range(m3):
-        start[lo[h] + 1] += 1
+            hi[3 * f + k] = max(a, b)
+            start[min(a, b) + 1] += 1
     for v in range(n):
         start[v + 1] += start[v]
     fill = start[:n].copy()
-    for h in range(m3):
-        v = lo[h]
-        order[fill[v]] = h
-        fill[v] += 1
+    for f in range(faces.shape[0]):
+        for k in range(3):
+            v = min(faces[f, k], faces[f, (k + 1) % 3])
+            order[fill[v]] = 3 * f + k
+            fill[v] += 1
     for v in range(n):
         s, e = start[v], start[v + 1]
         if e - s > _INSERTION_MAX:
@@ -135,14 +130,15 @@ def _edge_sort(faces, n, order, inverse, edges, count):
                 j -= 1
             order[j + 1] = x
     ne = 0
-    for i in range(m3):
-        h = order[i]
-        if i == 0 or lo[h] != lo[order[i - 1]] or hi[h] != hi[order[i - 1]]:
-            edges[ne, 0], edges[ne, 1] = lo[h], hi[h]
-            count[ne] = 0
-            ne += 1
-        inverse[h] = ne - 1
-        count[ne - 1] += 1
+    for v in range(n):  # the bucket is the lower vertex: a new key where hi changes within it
+        for i in range(start[v], start[v + 1]):
+            h = order[i]
+            if i == start[v] or hi[h] != hi[order[i - 1]]:
+                edges[ne, 0], edges[ne, 1] = v, hi[h]
+                count[ne] = 0
+                ne += 1
+            inverse[h] = ne - 1
+            count[ne - 1] += 1
     return ne
 
 
