@@ -770,12 +770,17 @@ class Bench:
         def mark(ok):
             return "n/a" if ok is None else ("**met**" if ok else "not met")
 
+        # the machine's speed in this run: libigl's 1M call in the 1M per-view child, 4.0 s when the targets
+        # were set (the brief's figure); the per-view times follow it (both are single-machine CPU work)
+        igl_1m = (R["perview"].get("igea_1M") or {}).get("igl_s")
         for name, key, ref in (("igea_1M", "perview_1M_ms", "rtsc 213 ms"),
                                ("igea_268k", "perview_268k_ms", "rtsc 59 ms")):
             r = R["perview"].get(name)
             t = median(r["view_s"]) * 1e3 if r else None
+            scaled = (f"; {t * 4.0 / igl_1m:,.0f} ms scaled to the targets' machine speed (x 4.0 s / this run's "
+                      f"libigl 1M call, {igl_1m:.1f} s)") if t and igl_1m else ""
             rows.append([f"per view, {name.split('_')[1]} faces, six classes + vis (median)", ref,
-                         f"<= {TARGETS[key]:.0f} ms", f"{t:,.0f} ms" if t else "n/a",
+                         f"<= {TARGETS[key]:.0f} ms", f"{t:,.0f} ms{scaled}" if t else "n/a",
                          f"{t / TARGETS[key]:.1f}x" if t else "-", mark(t <= TARGETS[key] if t else None)])
             if r:
                 rows.append([f"warm-up (1st extract in a process), {name.split('_')[1]}", "-", "reported apart",
