@@ -35,6 +35,25 @@ class Polylines:
     def empty(cls, names=()):
         return cls(np.zeros((0, 3)), np.zeros(1, np.int64), {n: np.zeros(0) for n in names})
 
+    def arrays(self):
+        """The polylines as a dict of arrays (for the disk cache); attributes as ``attr:<name>``."""
+        return dict(points=self.points, offsets=self.offsets, closed=self.closed,
+                    **{f"attr:{k}": v for k, v in self.attrs.items()})
+
+    @classmethod
+    def from_arrays(cls, d):
+        """From :meth:`arrays`; ValueError when they do not fit together."""
+        points, offsets, closed = np.asarray(d["points"]), np.asarray(d["offsets"]), np.asarray(d["closed"])
+        n = len(points)
+        if points.dtype != np.float64 or points.shape != (n, 3) or offsets.dtype != np.int64 or \
+                offsets.ndim != 1 or len(offsets) < 1 or offsets[0] != 0 or offsets[-1] != n or \
+                (np.diff(offsets) < 0).any() or closed.dtype != bool or closed.shape != (len(offsets) - 1,):
+            raise ValueError("not the arrays of ragged polylines")
+        attrs = {k[5:]: np.asarray(v) for k, v in d.items() if k.startswith("attr:")}
+        if any(a.dtype != np.float64 or a.shape != (n,) for a in attrs.values()):
+            raise ValueError("a per-point attribute does not fit the points")
+        return cls(points, offsets, attrs, closed)
+
     def split(self, values):
         """List of per-polyline slices of a per-point array."""
         return np.split(values, self.offsets[1:-1]) if len(self) else []

@@ -1,4 +1,5 @@
-"""On-disk cache of a mesh's precomputed fields (the parsed file, repair, smooth surface, curvature).
+"""On-disk cache of a mesh's precomputed fields (the parsed file, repair, smooth surface, curvature,
+feature edges, and the polylines of the view-independent line kinds).
 
 A second run on the same mesh loads these instead of recomputing them (issue 4: the 1M-face
 precompute is several seconds). Entries are ``.npz`` files of plain arrays, read with
@@ -31,6 +32,7 @@ Example
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import logging
 import os
@@ -310,6 +312,18 @@ def package_stamp(name):
     except (ImportError, ValueError, TypeError, AttributeError, OSError):  # not installed: the code hash applies
         return f"{name}:?"
     return f"{spec.origin}:{st.st_size}:{st.st_mtime_ns}"
+
+
+@functools.cache
+def sources_hash(names) -> str:
+    """Hex hash of the lines3d source files ``names`` (a tuple of paths in the package), for entries
+    whose code lies outside ``_SOURCES`` (a drawing's view-independent lines)."""
+    h = hashlib.blake2b(digest_size=12)
+    here = os.path.dirname(os.path.abspath(__file__))
+    for name in names:
+        with open(os.path.join(here, name), "rb") as fh:
+            h.update(fh.read())
+    return h.hexdigest()
 
 
 def _versions():

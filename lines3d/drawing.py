@@ -281,14 +281,20 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
     return Drawing(camera, layers, visibility, opts)
 
 
+#: The code behind a view-independent kind's polylines (their disk-cache entries are keyed by it).
+_LINE_SOURCES = ("drawing.py", "chain.py", "isolines.py", "kernels.py", "fields.py", "lines/curvature_lines.py",
+                 "lines/edges.py")
+
+
 def _chained(name, kind, fields, mesh, opts) -> Polylines:
-    """The chained polylines of one kind; view-independent kinds are cached on the mesh."""
+    """The chained polylines of one kind; view-independent kinds are kept on the mesh, and in its disk
+    cache when it has one (ridges and valleys of a 1M-face mesh: 0.1 s of a cached CLI run)."""
     if kind.view_dependent:
         return chain(kind.function(fields))
-    key = ("polylines", name, tuple(sorted(opts.items())))
-    if key not in mesh._cache:
-        mesh._cache[key] = chain(kind.function(fields))
-    return mesh._cache[key]
+    from .diskcache import sources_hash
+
+    return mesh._kept(f"polylines {name}", Polylines.from_arrays, lambda: chain(kind.function(fields)),
+                      code=sources_hash(_LINE_SOURCES), **opts)
 
 
 def _layer(P: Polylines, camera, depth, opts) -> Layer:

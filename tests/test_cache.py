@@ -13,13 +13,16 @@ def test_new_view_reuses_curvature_and_view_independent_lines():
     cams = [lines3d.Camera.fit(mesh, direction=d) for d in ((0, 0.5, 1), (1, 0.2, 0.3))]
     first = lines3d.extract(mesh, cams[0], lines=kinds)
     computed = Curvature.computed
-    cached = {k: v for k, v in mesh._cache.items() if k[0] == "polylines"}
-    assert {k[1] for k in cached} == {"ridges", "valleys", "creases", "boundaries"}
+    def polylines():  # the mesh's in-memory entries (kind "polylines <name>", then the options)
+        return {k: v for k, v in mesh._cache.items() if str(k[0]).startswith("polylines ")}
+
+    cached = polylines()
+    assert {k[0].split()[1] for k in cached} == {"ridges", "valleys", "creases", "boundaries"}
     second = lines3d.extract(mesh, cams[1], lines=kinds)
     assert Curvature.computed == computed, "a new camera must not recompute curvature"
-    again = {k: v for k, v in mesh._cache.items() if k[0] == "polylines"}
+    again = polylines()
     assert all(again[k] is cached[k] for k in cached), "view-independent polylines are chained once"
     # a changed option is a new cache entry, not a stale one
     lines3d.extract(mesh, cams[1], lines=["ridges"], ridge_threshold=0.05)
-    assert sum(k[0] == "polylines" and k[1] == "ridges" for k in mesh._cache) == 2
+    assert sum(k[0] == "polylines ridges" for k in polylines()) == 2
     assert first.kinds == second.kinds

@@ -302,10 +302,10 @@ def test_cli_uses_the_cache_unless_told_not_to(tmp_path):
     plain = draw("--no-cache")
     assert entries(tmp_path / "default") == []
     assert draw() == plain
-    # the parsed file, repair, smooth surface, curvature, feature edges, solid
-    assert len(entries(tmp_path / "default")) == 6
+    # the parsed file, repair, smooth surface, curvature, feature edges, solid, the ridges' polylines
+    assert len(entries(tmp_path / "default")) == 7
     assert draw() == plain  # from the cache: the same bytes
-    assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 6
+    assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 7
 
 
 def test_edge_lines_from_the_cache_need_no_edge_topology(tmp_path):
@@ -352,3 +352,36 @@ def test_package_stamp_changes_with_a_reinstall_and_never_imports(tmp_path, monk
     assert diskcache.package_stamp("fakepkg_l3d") != first
     assert diskcache.package_stamp("no_such_package_l3d") == "no_such_package_l3d:?"
     assert diskcache.package_stamp("igl") in diskcache._versions()
+
+
+def test_view_independent_lines_come_from_the_cache(torus, tmp_path, monkeypatch):
+    """Ridges and valleys do not depend on the view: a cached mesh in a new process (a new Mesh here)
+    reads their polylines instead of extracting them, and draws the same bytes. Another option value is
+    another entry; an entry whose arrays do not fit together is a miss, deleted, and computed again."""
+    from lines3d import drawing
+
+    cache = DiskCache(tmp_path)
+    kinds = ["contours", "ridges", "valleys"]
+    first = cached_mesh(*torus, cache)
+    cam = lines3d.Camera.fit(first, direction=(0.3, 0.5, 1))
+    d = lines3d.extract(first, cam, lines=kinds)
+    svg = d.svg()
+    assert len(d.lines("ridges").points) > 20  # (no valleys on this torus: an empty entry round-trips too)
+    chained = []  # one chain() per kind extracted; contours are view-dependent, always extracted
+    monkeypatch.setattr(drawing, "chain", lambda segments, _chain=drawing.chain: chained.append(1) or _chain(segments))
+
+    def extract(**options):
+        before = len(chained)
+        svg = lines3d.extract(cached_mesh(*torus, cache), cam, lines=kinds, **options).svg()
+        return svg, len(chained) - before
+
+    assert extract() == (svg, 1)
+    assert extract(ridge_threshold=0.5)[1] == 3, "another option, another entry"
+    key = DiskCache.key("polylines ridges", DiskCache.digest(*torus),
+                        code=diskcache.sources_hash(drawing._LINE_SOURCES), **drawing._check_options({}))
+    entry = cache.get(key)
+    assert entry is not None and len(entry["offsets"]) > 2
+    np.savez(cache.path(key), __key__=np.array(key), **dict(entry, offsets=entry["offsets"][::-1].copy()))
+    rejected = cache.rejected
+    assert extract() == (svg, 2) and cache.rejected == rejected + 1  # ridges again, valleys from the cache
+    assert extract() == (svg, 1)
