@@ -316,8 +316,8 @@ def package_stamp(name):
 
 @functools.cache
 def sources_hash(names) -> str:
-    """Hex hash of the lines3d source files ``names`` (a tuple of paths in the package), for entries
-    whose code lies outside ``_SOURCES`` (a drawing's view-independent lines)."""
+    """Hex hash of the lines3d source files ``names`` (a tuple of paths in the package): ``_SOURCES``
+    for every key, others for entries whose code lies elsewhere (a drawing's view-independent lines)."""
     h = hashlib.blake2b(digest_size=12)
     here = os.path.dirname(os.path.abspath(__file__))
     for name in names:
@@ -329,12 +329,7 @@ def sources_hash(names) -> str:
 def _versions():
     global _code_hash
     if _code_hash is None:
-        h = hashlib.blake2b(digest_size=12)
-        here = os.path.dirname(os.path.abspath(__file__))
-        for name in _SOURCES:
-            with open(os.path.join(here, name), "rb") as fh:
-                h.update(fh.read())
         from . import __version__
 
-        _code_hash = (__version__, package_stamp("igl"), h.hexdigest())
+        _code_hash = (__version__, package_stamp("igl"), sources_hash(_SOURCES))
     return _code_hash

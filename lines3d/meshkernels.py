@@ -8,8 +8,9 @@ import numpy as np
 
 from ._jit import compile_kernels
 
-_NAMES = ("_mix", "_sorted3", "_first_equal_rows", "_merge_sort_by", "_edge_sort", "_find", "_orient_faces", "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths",
-          "_unit_rows", "_vertex_faces", "_ring_faces", "_edge_faces", "_side", "_split_edges")
+_NAMES = ("_mix", "_sorted3", "_first_equal_rows", "_merge_sort_by", "_edge_sort", "_find", "_orient_faces",
+          "_component_volumes", "_dihedral", "_corner_sums", "_edge_lengths", "_unit_rows", "_vertex_faces",
+          "_ring_faces", "_edge_faces", "_side", "_split_edges")
 #: Buckets (half-edges leaving one vertex) longer than this are sorted with a merge sort, not by insertion.
 _INSERTION_MAX = 32
 
