@@ -573,8 +573,11 @@ class Mesh:
         oppositely (closed, manifold, coherently oriented) and each connected component's signed
         volume is positive. Seen from outside all of them, the nearest surface on any ray is then a
         front face, so a depth buffer may skip back faces. Cached, on disk too (one value)."""
-        got = self._stored("solid", lambda: {"solid": np.array([int(self._is_solid())])}, {"solid": ((1,), 2)})
-        return bool(got["solid"][0])
+        def compute():
+            hint = self._cache.get("solid hint")  # from repair's orientation pass, when decisive
+            return {"solid": np.array([int(self._is_solid() if hint is None else hint)])}
+
+        return bool(self._stored("solid", compute, {"solid": ((1,), 2)})["solid"][0])
 
     def _is_solid(self):
         from .meshkernels import compiled
@@ -750,7 +753,8 @@ OPEN_VOLUME_FRACTION = 0.5
 
 
 def _orient(mesh):
-    """Per-face flips (m,) bool that orient each component coherently, plus counts.
+    """Per-face flips (m,) bool that orient each component coherently, plus counts and whether the
+    flipped mesh is :meth:`Mesh.solid` (None where only recomputing it can tell).
 
     The face graph links the two faces of every manifold edge; an edge whose two half-edges
     run the same way has parity 1. A union-find with parity over those links
@@ -787,8 +791,15 @@ def _orient(mesh):
     flips ^= turn[label]
     final = np.bincount(label, flips, minlength=ncomp)
     reversed_closed = int((enclosing & (2 * final > size)).sum())  # most of the faces were inward
-    still = odd[two] ^ (flips[a] != flips[b])
-    return flips, ncomp, reversed_closed, int(still.sum())
+    still = int((odd[two] ^ (flips[a] != flips[b])).sum())
+    # what Mesh.solid of the flipped mesh gives: every edge two faces wound oppositely, each (closed)
+    # component's volume, now |volume|, over _is_solid's 1e-9 * scale; None near that threshold,
+    # where the flipped faces' own rounding decides
+    solid = False
+    if two.all() and not still:
+        ratio = np.abs(volume) / np.maximum(scale, 1e-300)
+        solid = True if (ratio > 1e-6).all() else False if (ratio < 1e-12).any() else None
+    return flips, ncomp, reversed_closed, still, solid
 
 
 def repair(mesh, *, weld=True, drop_degenerate=True, drop_duplicates=True, orient=True):
@@ -866,12 +877,14 @@ def repair(mesh, *, weld=True, drop_degenerate=True, drop_duplicates=True, orien
     flipped = reversed_closed = still = 0
     ncomp = 0
     if orient:
-        flips, ncomp, reversed_closed, still = _orient(work)
+        flips, ncomp, reversed_closed, still, solid = _orient(work)
         flipped = int(flips.sum())
         if flipped:
             G = work.faces.copy()
             G[flips] = G[flips][:, [0, 2, 1]]
             work = Mesh._of(V, G)
+        if solid is not None:
+            work._cache["solid hint"] = solid  # Mesh.solid without the components again (0.1 s at 1M)
     report = RepairReport(welded, degenerate, duplicate, flipped, ncomp, reversed_closed, still,
                           int(n - work.referenced_vertices.sum()))
     work._cache["cleaned"] = (work, RepairReport(components=ncomp, non_orientable_edges=still,

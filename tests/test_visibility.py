@@ -408,6 +408,40 @@ def test_solid_meshes():
     assert not _mesh(*fin).solid(), "an edge with three faces"
 
 
+def test_repair_knows_solid_as_a_recount_does():
+    """repair hands its orientation pass's verdict to Mesh.solid (skipping a second component pass):
+    on solid, inward, flipped, holed, finned, flat and mixed meshes it is the verdict of a new Mesh of
+    the same arrays, decided by recounting."""
+    from lines3d.mesh import Mesh, repair
+
+    V, F = sphere(1.0, 3)
+    W, G = torus()
+    # a closed, coherently wound square pillow of zero volume (its two sides split by either diagonal)
+    flat = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0.0]]), np.array([[0, 1, 3], [0, 3, 2], [0, 2, 1],
+                                                                            [1, 2, 3]])
+    cases = {
+        "sphere": (V, F),
+        "inward": (V, F[:, ::-1]),
+        "flipped": (V, flip_faces(F, 0.3)[0]),
+        "two solids": (np.concatenate([V, W + [0.8, 0, 0]]), np.concatenate([F, G + len(V)])),
+        "a hole": with_holes(V, F, [[0, 0, 1.0]], 0.3),
+        "a fin": (np.concatenate([V, [[0, 0, 3.0]]]), np.concatenate([F, [[F[0, 0], F[0, 1], len(V)]]])),
+        "flat and closed": flat,
+        "a solid and a flat one": (np.concatenate([V, flat[0] + 3]), np.concatenate([F, flat[1] + len(V)])),
+    }
+    verdicts = {}
+    for name, (P, T) in cases.items():
+        fixed = repair(Mesh(P, T))[0]
+        assert "solid" not in fixed._cache
+        verdicts[name] = fixed.solid()
+        assert verdicts[name] == Mesh(fixed.vertices, fixed.faces)._is_solid(), name
+    assert verdicts == {"sphere": True, "inward": True, "flipped": True, "two solids": True, "a hole": False,
+                        "a fin": False, "flat and closed": False, "a solid and a flat one": False}
+    assert repair(Mesh(V, F))[0]._cache["solid hint"] is True  # the verdicts did come from repair
+    assert repair(Mesh(*flat))[0]._cache["solid hint"] is False
+    assert repair(Mesh(*flat))[1].non_orientable_edges == 0  # closed and coherent: only its volume fails
+
+
 @pytest.mark.parametrize("projection", ["perspective", "orthographic"])
 def test_culling_back_faces_of_a_solid_changes_nothing(projection):
     """of_mesh skips the back faces of a solid mesh seen from outside: the buffer is bitwise the one
