@@ -69,8 +69,7 @@ class Polylines:
 
     def select(self, mask):
         """The polylines where ``mask`` (P,) is True."""
-        idx = np.flatnonzero(mask)
-        take, offsets = ranges(self.offsets[idx], np.diff(self.offsets)[idx])
+        take, offsets, idx = selected_ranges(self.offsets, mask)
         return self.take(take, offsets, self.closed[idx])
 
     def take(self, points, offsets, closed):
@@ -97,6 +96,17 @@ def ranges(starts, counts):
     out = np.zeros(len(counts) + 1, np.int64)
     np.cumsum(counts, out=out[1:])
     return np.repeat(np.asarray(starts, np.int64) - out[:-1], counts) + np.arange(out[-1]), out
+
+
+def selected_ranges(offsets, mask):
+    """The points of the polylines (split at ``offsets`` (P + 1,)) that ``mask`` picks: a (P,) bool
+    mask or an int array of polylines. Returns (take (M,) int64, their offsets (p + 1,) int64, the
+    polylines picked (p,) int64), as :func:`ranges`."""
+    idx = np.asarray(mask)
+    idx = np.flatnonzero(idx) if idx.dtype == bool else idx.astype(np.int64).reshape(-1)
+    offsets = np.asarray(offsets, np.int64)
+    take, out = ranges(offsets[idx], offsets[idx + 1] - offsets[idx])
+    return take, out, idx
 
 
 _TABLES = threading.local()

@@ -298,7 +298,7 @@ def _chained(name, kind, fields, mesh, opts) -> Polylines:
 
 
 def _layer(P: Polylines, camera, depth, opts) -> Layer:
-    from .chain import ranges
+    from .chain import selected_ranges
     from .strokes import densify, project, run_pieces
 
     if not len(P):
@@ -320,8 +320,7 @@ def _layer(P: Polylines, camera, depth, opts) -> Layer:
         keep &= np.maximum.reduceat(P.attrs["strength"][take], offsets[:-1]) >= opts["min_strength"]
 
     def layer(mask):
-        idx = np.flatnonzero(mask)
-        points, piece_offsets = ranges(offsets[idx], np.diff(offsets)[idx])
+        points, piece_offsets, idx = selected_ranges(offsets, mask)
         return P.take(take[points], piece_offsets, closed[idx])
 
     return Layer(layer(keep & label), layer(keep & ~label))

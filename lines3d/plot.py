@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .chain import ranges
+from .chain import ranges, selected_ranges
 from .errors import OptionError, nonnegative
 from .strokes import subdivision
 
@@ -253,9 +253,7 @@ class Strokes:
 
     def select(self, mask):
         """The strokes where ``mask`` (P,) is True (or the strokes indexed by an int array)."""
-        idx = np.asarray(mask)
-        idx = np.flatnonzero(idx) if idx.dtype == bool else idx.astype(np.int64).reshape(-1)
-        take, offsets = ranges(self.offsets[idx], self.counts[idx])
+        take, offsets, idx = selected_ranges(self.offsets, mask)
         return Strokes(self.points[take], offsets, {k: v[take] for k, v in
                        self.attrs.items()}, self.closed[idx], self.kind[idx], self.hidden[idx], self.keep[take],
                        self.size)

@@ -255,10 +255,11 @@ def _reach(depth, slope, perspective, slope_factor, unit, radius, rows, out):
     """out = max over the (2 radius + 1)^2 neighbourhood, clipped to the image, of
     depth + slope_factor * slope + unit * footprint (+inf at empty pixels), footprint = depth
     (perspective) or 1 (orthographic). Separable: the row maxima go to ``rows`` (h, w) (a work
-    array), their column maxima to ``out``. Every inner loop runs along a row (vectorized)."""
+    array), their column maxima to ``out``, whose rows hold the biased depths until then. Every
+    inner loop runs along a row (vectorized)."""
     height, width = depth.shape
     for i in prange(height):
-        biased = np.empty(width)
+        biased = out[i]  # scratch: the second loop overwrites it from rows only
         for j in range(width):
             d = depth[i, j]
             b = d + slope_factor * slope[i, j] + unit * (d if perspective else 1.0)

@@ -279,3 +279,17 @@ def test_rows_passes_consecutive_rows_through_and_copies_the_rest():
     for arrays in ([block[2], block[1]], [block[0], block[2]], [block[1], np.ones(3)], [block[:, 0]]):
         out = _rows(arrays, len(arrays[0]), "t")
         assert not np.shares_memory(out, block) and np.array_equal(out, np.stack(arrays))
+
+
+def test_selected_ranges_picks_whole_polylines():
+    """selected_ranges: the point indices and offsets of the picked polylines, by mask or by index."""
+    from lines3d.chain import selected_ranges
+
+    offsets = np.array([0, 3, 3, 7, 8, 12])  # five polylines, the second empty
+    mask = np.array([True, True, False, True, False])
+    take, new, idx = selected_ranges(offsets, mask)
+    assert take.tolist() == [0, 1, 2, 7] and new.tolist() == [0, 3, 3, 4] and idx.tolist() == [0, 1, 3]
+    by_index = selected_ranges(offsets, np.array([4, 0]))
+    assert by_index[0].tolist() == [8, 9, 10, 11, 0, 1, 2] and by_index[1].tolist() == [0, 4, 7]
+    none = selected_ranges(offsets, np.zeros(5, bool))
+    assert len(none[0]) == 0 and none[1].tolist() == [0] and len(none[2]) == 0
