@@ -446,10 +446,13 @@ def run():
     """The ``lines3d`` command: :func:`main`, then exit at once, as the C tools do.
 
     The interpreter's teardown (freeing every array and module, and numba's compiled code) took
-    0.2 s of a 3 s cached drawing of a 1M-face mesh. Nothing is left to finish by then: outputs are
-    written and closed, child processes reaped; the standard streams and logging are flushed here.
+    0.2 s of a 3 s cached drawing of a 1M-face mesh. Nothing is left to finish by then but the disk
+    cache's background writes, waited for here: outputs are written and closed, child processes
+    reaped; the standard streams and logging are flushed here.
     """
     code = main()
+    if code != 130 and "lines3d.diskcache" in sys.modules:  # not after Ctrl-C: the writes are atomic
+        sys.modules["lines3d.diskcache"].flush()  # the disk-cache entries still being written
     logging.shutdown()
     sys.stdout.flush()
     sys.stderr.flush()

@@ -10,7 +10,9 @@ precompute is several seconds). Entries are ``.npz`` files of plain arrays, read
   cache ``FORMAT``, the lines3d version, the libigl version and the source of the modules
   that compute the fields, so an entry is never stale: any change is a different key;
 - written to a temporary file in the cache folder and renamed into place (atomic: a reader
-  sees a whole entry or none; two writers of one key leave one whole file);
+  sees a whole entry or none; two writers of one key leave one whole file), by a background
+  thread for a mesh's own entries (:meth:`DiskCache.put_later`: the drawing goes on meanwhile,
+  and the process waits for the thread before it exits);
 - bounded: after each write the least recently used entries (by modification time, which a
   hit refreshes) are deleted until the folder holds at most ``limit`` bytes;
 - checked on read: a corrupt, truncated or foreign file counts as a miss and is deleted.
@@ -38,6 +40,8 @@ import logging
 import os
 import re
 import tempfile
+import threading
+import time
 
 import numpy as np
 
@@ -50,6 +54,15 @@ FORMAT = 1
 
 #: Default bound on the cache folder, in bytes.
 DEFAULT_LIMIT = 1 << 30
+
+#: A temporary file this old (seconds) is a write that its process never finished: evict deletes it.
+STALE_TMP_SECONDS = 3600
+
+#: Entries queued by :meth:`DiskCache.put_later`: path -> (cache, key, arrays), written in order by one
+#: background thread (:func:`flush` waits for it).
+_PENDING = {}
+_PENDING_LOCK = threading.Lock()
+_WRITER = None
 
 _SOURCES = ("mesh.py", "meshkernels.py", "curvature.py", "libigl_fit.py", "diskcache.py")  # the code behind the cached fields
 _code_hash = None
@@ -127,8 +140,14 @@ class DiskCache:
 
     # --- read / write -------------------------------------------------------------------------
     def get(self, key):
-        """The arrays stored under ``key`` (a dict), or None: missing, or unreadable (then deleted)."""
+        """The arrays stored under ``key`` (a dict), or None: missing, or unreadable (then deleted).
+        An entry still queued by :meth:`put_later` is returned from the queue."""
         path = self.path(key)
+        with _PENDING_LOCK:
+            queued = _PENDING.get(path)
+        if queued is not None:
+            self.hits += 1
+            return dict(queued[2])
         try:
             data = _read(path)
             if str(data.pop("__key__", "")) != key:
@@ -174,11 +193,8 @@ class DiskCache:
     def put(self, key, arrays) -> bool:
         """Store ``arrays`` (dict of name -> array) under ``key`` atomically, then evict to the
         limit. Returns whether it was stored; a failure to write is logged, never raised."""
-        arrays = {name: np.asarray(a) for name, a in arrays.items()}
-        if any(a.dtype.hasobject for a in arrays.values()):
-            raise TypeError("the disk cache stores plain arrays only")
-        size = sum(a.nbytes for a in arrays.values())
-        if self.limit <= 0 or size > self.limit:
+        arrays = self._storable(arrays)
+        if arrays is None:
             return False
         tmp = None
         try:
@@ -201,6 +217,34 @@ class DiskCache:
         self.evict()
         return True
 
+    def put_later(self, key, arrays) -> bool:
+        """:meth:`put` in a background thread, so that the caller goes on computing: writing a
+        1M-face mesh's smooth surface (107 MB) took 0.8 s, its curvature 0.3 s. Until the entry is
+        written, :meth:`get` returns it from the queue (any DiskCache of the same folder). Arrays
+        that are still writeable are copied, so the entry is what they hold now. The thread is not
+        a daemon, so the interpreter waits for it at exit; :func:`flush` waits for it explicitly
+        (the ``lines3d`` command, which leaves through ``os._exit``). Returns whether it was queued."""
+        global _WRITER
+        arrays = self._storable(arrays)
+        if arrays is None:
+            return False
+        arrays = {name: np.array(a) if a.flags.writeable else a for name, a in arrays.items()}
+        with _PENDING_LOCK:
+            _PENDING[self.path(key)] = (self, key, arrays)
+            if _WRITER is None:
+                _WRITER = threading.Thread(target=_write_pending, name="lines3d-cache-writer")
+                _WRITER.start()
+        return True
+
+    def _storable(self, arrays):
+        """``arrays`` as a dict of ndarrays, or None if the limit leaves no room; TypeError for objects."""
+        arrays = {name: np.asarray(a) for name, a in arrays.items()}
+        if any(a.dtype.hasobject for a in arrays.values()):
+            raise TypeError("the disk cache stores plain arrays only")
+        if self.limit <= 0 or sum(a.nbytes for a in arrays.values()) > self.limit:
+            return None
+        return arrays
+
     def entries(self):
         """[(path, bytes, mtime)] of the entries, oldest first."""
         out = []
@@ -222,7 +266,16 @@ class DiskCache:
         return sum(e[1] for e in self.entries())
 
     def evict(self):
-        """Delete the least recently used entries until at most ``limit`` bytes remain."""
+        """Delete the least recently used entries until at most ``limit`` bytes remain, and the
+        temporary files of writes that never finished (older than :data:`STALE_TMP_SECONDS`)."""
+        try:
+            stale = time.time() - STALE_TMP_SECONDS
+            for name in os.listdir(self.directory):
+                p = os.path.join(self.directory, name)
+                if name.startswith(".") and name.endswith(".tmp") and os.stat(p).st_mtime < stale:
+                    os.remove(p)
+        except OSError:
+            pass
         entries = self.entries()
         total = sum(e[1] for e in entries)
         for path, size, _ in entries:
@@ -241,6 +294,37 @@ class DiskCache:
                 os.remove(path)
             except OSError:
                 pass
+
+
+def _write_pending():
+    """The writer thread: :meth:`DiskCache.put` each queued entry, oldest first, until none is left.
+    An entry stays queued (and readable) until its file is in place."""
+    global _WRITER
+    while True:
+        with _PENDING_LOCK:
+            if not _PENDING:
+                _WRITER = None
+                return
+            path, item = next(iter(_PENDING.items()))
+        cache, key, arrays = item
+        try:
+            cache.put(key, arrays)
+        except Exception as exc:  # pragma: no cover - put logs OS errors itself; never lose the thread
+            log.warning("could not write the cache entry %s: %s", path, exc)
+        finally:
+            with _PENDING_LOCK:
+                if _PENDING.get(path) is item:
+                    del _PENDING[path]
+
+
+def flush():
+    """Wait until every entry queued by :meth:`DiskCache.put_later` is written."""
+    while True:
+        with _PENDING_LOCK:
+            writer = _WRITER
+        if writer is None:
+            return
+        writer.join()
 
 
 def resolve(cache):

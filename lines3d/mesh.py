@@ -416,7 +416,7 @@ class Mesh:
             if got is None:
                 got = compute()
                 if store:
-                    store[0].put(store[1], got.arrays())
+                    store[0].put_later(store[1], got.arrays())
             self._cache[key] = got
         return self._cache[key]
 
@@ -432,7 +432,7 @@ class Mesh:
             if got is None:
                 got = {k: _frozen(v) for k, v in compute().items()}
                 if store:
-                    store[0].put(store[1], got)
+                    store[0].put_later(store[1], got)
             self._cache[key] = got
         return self._cache[key]
 
@@ -617,7 +617,7 @@ class Mesh:
             fixed, report = got if got is not None else repair(self)
             if store:
                 same = fixed is self
-                store[0].put(store[1], {"faces": np.empty((0, 3), np.int64) if same else fixed.faces,
+                store[0].put_later(store[1], {"faces": np.empty((0, 3), np.int64) if same else fixed.faces,
                                         "report": np.array(astuple(report), np.int64)})
             for message in report.messages():
                 log.info("%s", message)
@@ -1022,7 +1022,7 @@ def load(path, cache=None) -> Mesh:
     except MeshError as exc:
         raise MeshFileError(f"cannot read mesh file {path}: {exc}") from None
     if file_key is not None:
-        store.put(file_key, {"vertices": mesh.vertices, "faces": mesh.faces, "digest": np.array(mesh._cache["digest"])})
+        store.put_later(file_key, {"vertices": mesh.vertices, "faces": mesh.faces, "digest": np.array(mesh._cache["digest"])})
     return cleaned
 
 

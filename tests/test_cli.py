@@ -395,6 +395,29 @@ def test_progress_bar_only_on_a_terminal(tmp_path):
     assert (tmp_path / "a.svg").read_bytes() == (tmp_path / "b.svg").read_bytes() == (tmp_path / "c.svg").read_bytes()
 
 
+def test_a_run_writes_its_cache_entries_before_it_exits(files, tmp_path):
+    """The command leaves through os._exit; the disk cache's background writes are done by then: a
+    second run loads the file, the repair, the smooth surface and the curvature instead of computing."""
+    cache = tmp_path / "cache"
+    args = [files / "good.ply", "--lines", "contours,ridges", "--cache-dir", cache, "-v", "--no-progress"]
+    slow_writes = ("import sys, time; import lines3d.diskcache as d; put = d.DiskCache.put; "
+                   "d.DiskCache.put = lambda self, k, a: time.sleep(0.2) or put(self, k, a); "
+                   "from lines3d.cli import run; run()")  # each write outlasts the drawing
+    first = subprocess.run([sys.executable, "-c", slow_writes, "draw", *map(str, args), "-o", str(tmp_path / "a.svg")],
+                           cwd=tmp_path, capture_output=True, text=True, env=_env(), timeout=120)
+    assert first.returncode == 0, first.stderr
+    from lines3d.diskcache import DiskCache
+
+    written = sorted(p.name for p in cache.iterdir())
+    assert all(n.endswith(".npz") for n in written), written  # no temporary file left
+    # the file, the repair, the smooth surface, the curvature, feature edges, solid, the ridges
+    assert len(written) == 7 and all(DiskCache(cache).get(n[:-4]) is not None for n in written)
+    second = run("draw", *args, "-o", tmp_path / "b.svg", cwd=tmp_path)
+    assert second.returncode == 0, second.stderr
+    assert (tmp_path / "a.svg").read_bytes() == (tmp_path / "b.svg").read_bytes()
+    assert sorted(p.name for p in cache.iterdir()) == written
+
+
 def test_recorded_command_leaves_out_paths_and_reporting():
     from lines3d.cli import _command, build_parser
 

@@ -52,6 +52,7 @@ def test_a_surface_that_splits_or_drops_vertices_round_trips(shape, tmp_path):
 def test_second_mesh_loads_instead_of_computing(torus, tmp_path):
     cache = DiskCache(tmp_path)
     first = cached_mesh(*torus, cache).curvature(45.0, 2.0)
+    diskcache.flush()  # the entries are written in the background
     assert (cache.hits, cache.misses, cache.writes) == (0, 2, 2)  # smooth surface, curvature (no edge topology)
     computed = Curvature.computed
     mesh = cached_mesh(*torus, cache)
@@ -166,6 +167,7 @@ def test_a_bad_entry_is_ignored_and_replaced(torus, tmp_path, damage):
     V, F = torus
     cache = DiskCache(tmp_path)
     good = cached_mesh(V, F, cache).curvature(45.0, 0.0)
+    diskcache.flush()
     key = DiskCache.key("curvature", DiskCache.digest(V, F), crease_angle=45.0, smoothing=0.0)
     path = cache.path(key)
     data = open(path, "rb").read()
@@ -185,6 +187,7 @@ def test_a_bad_entry_is_ignored_and_replaced(torus, tmp_path, damage):
     again = cached_mesh(V, F, cache).curvature(45.0, 0.0)
     assert Curvature.computed == computed + 1 and cache.rejected == 1
     assert np.array_equal(again.k1, good.k1)
+    diskcache.flush()
     hits = cache.hits
     cached_mesh(V, F, cache).curvature(45.0, 0.0)  # replaced by a good entry
     assert cache.hits == hits + 2 and Curvature.computed == computed + 1
@@ -199,6 +202,7 @@ def test_load_caches_the_repair_too(tmp_path, monkeypatch):
     trimesh.Trimesh(V, F, process=False).export(path)
     cache = DiskCache(tmp_path / "cache")
     first = lines3d.load(path, cache=cache)
+    diskcache.flush()
     # flipped back; stored: the repair, the parsed file (not the repair's edge topology)
     assert not np.array_equal(first.faces, F) and cache.writes == 2
 
@@ -243,6 +247,7 @@ def test_a_foreign_file_entry_is_a_miss(tmp_path):
     trimesh.Trimesh(V, F, process=False).export(path)
     cache = DiskCache(tmp_path / "cache")
     first = lines3d.load(path, cache=cache)
+    diskcache.flush()
     files = [p for p, _, _ in cache.entries() if np.load(p)["__key__"].item() and "digest" in np.load(p).files]
     assert len(files) == 1
     with np.load(files[0]) as z:
@@ -251,6 +256,42 @@ def test_a_foreign_file_entry_is_a_miss(tmp_path):
     cache.put(key, d)
     second = lines3d.load(path, cache=cache)
     assert cache.rejected == 1 and np.array_equal(second.faces, first.faces)
+
+
+def test_put_later_writes_in_the_background_and_serves_the_queue(tmp_path, monkeypatch):
+    """put_later returns before the file exists; until it does, get (from any DiskCache of the folder)
+    returns the queued arrays, as they were when queued; flush waits until the file is in place."""
+    import threading
+
+    gate = threading.Event()
+    put = DiskCache.put
+    monkeypatch.setattr(DiskCache, "put", lambda self, key, arrays: gate.wait(30) and put(self, key, arrays))
+    cache, key = DiskCache(tmp_path), "a" * 40
+    a, frozen = np.arange(10.0), np.arange(5)
+    frozen.flags.writeable = False
+    assert cache.put_later(key, {"a": a, "f": frozen})
+    a[:] = -1  # changed after queueing: the entry keeps what it held then
+    assert not os.path.exists(cache.path(key)), "written before the writer was let go"
+    queued = DiskCache(tmp_path).get(key)
+    assert np.array_equal(queued["a"], np.arange(10.0)) and queued["f"] is frozen  # read-only: not copied
+    gate.set()
+    diskcache.flush()
+    assert os.path.exists(cache.path(key)) and cache.writes == 1
+    on_disk = DiskCache(tmp_path).get(key)
+    assert np.array_equal(on_disk["a"], np.arange(10.0)) and np.array_equal(on_disk["f"], np.arange(5))
+    assert not cache.put_later("b" * 40, {"big": np.zeros(cache.limit // 8 + 1)})  # over the limit: not queued
+    with pytest.raises(TypeError):
+        cache.put_later("c" * 40, {"o": np.array([print], dtype=object)})
+
+
+def test_eviction_deletes_the_temporary_files_of_unfinished_writes(tmp_path):
+    cache = DiskCache(tmp_path)
+    old, new = tmp_path / f".{'d' * 40}.x.tmp", tmp_path / f".{'e' * 40}.y.tmp"
+    old.write_bytes(b"half an entry")
+    new.write_bytes(b"a write in progress")
+    os.utime(old, (0, 0))
+    cache.evict()
+    assert not old.exists() and new.exists()
 
 
 _WRITER = textwrap.dedent("""
