@@ -322,9 +322,20 @@ def flush():
     while True:
         with _PENDING_LOCK:
             writer = _WRITER
-        if writer is None:
+        if writer is None or not writer.is_alive():
             return
         writer.join()
+
+
+def _forget_pending():
+    """In a forked child: the parent writes its queue; the child starts afresh (its copy of the lock
+    may have been held by the parent's writer thread, which the child does not have)."""
+    global _PENDING, _PENDING_LOCK, _WRITER
+    _PENDING, _PENDING_LOCK, _WRITER = {}, threading.Lock(), None
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_pending)
 
 
 def resolve(cache):

@@ -284,6 +284,34 @@ def test_put_later_writes_in_the_background_and_serves_the_queue(tmp_path, monke
         cache.put_later("c" * 40, {"o": np.array([print], dtype=object)})
 
 
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+def test_a_forked_child_neither_waits_for_nor_serves_the_parents_queue(tmp_path, monkeypatch):
+    """A child forked while an entry is queued starts with an empty queue: its flush returns at once
+    and its get reads the folder (the parent's writer, which it does not have, writes the entry)."""
+    import signal
+    import threading
+
+    gate = threading.Event()
+    put = DiskCache.put
+    monkeypatch.setattr(DiskCache, "put", lambda self, key, arrays: gate.wait(30) and put(self, key, arrays))
+    cache, key = DiskCache(tmp_path), "a" * 40
+    cache.put_later(key, {"a": np.arange(3)})
+    pid = os.fork()
+    if pid == 0:  # the child: report through the exit status, never return into pytest
+        code = 1
+        try:
+            signal.alarm(20)
+            diskcache.flush()
+            code = 0 if DiskCache(tmp_path).get(key) is None else 3
+        finally:
+            os._exit(code)
+    status = os.waitpid(pid, 0)[1]
+    gate.set()
+    diskcache.flush()
+    assert os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0, status
+    assert os.path.exists(cache.path(key))
+
+
 def test_eviction_deletes_the_temporary_files_of_unfinished_writes(tmp_path):
     cache = DiskCache(tmp_path)
     old, new = tmp_path / f".{'d' * 40}.x.tmp", tmp_path / f".{'e' * 40}.y.tmp"
