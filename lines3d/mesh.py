@@ -388,7 +388,9 @@ class Mesh:
         the same mesh (same arrays) in another process loads them instead of computing them.
 
         ``cache``: True (the default folder and size, :mod:`lines3d.diskcache`), a folder, a
-        :class:`~lines3d.diskcache.DiskCache`, or None / False (off, the default).
+        :class:`~lines3d.diskcache.DiskCache`, or None / False (off, the default). Entries are
+        written by a background thread; the interpreter waits for it at exit, and
+        ``lines3d.diskcache.flush()`` waits for it at any time (before ``os._exit``, say).
         """
         from . import diskcache
 
