@@ -220,15 +220,16 @@ class DiskCache:
     def put_later(self, key, arrays) -> bool:
         """:meth:`put` in a background thread, so that the caller goes on computing: writing a
         1M-face mesh's smooth surface (107 MB) took 0.8 s, its curvature 0.3 s. Until the entry is
-        written, :meth:`get` returns it from the queue (any DiskCache of the same folder). Arrays
-        that are still writeable are copied, so the entry is what they hold now. The thread is not
+        written, :meth:`get` returns it from the queue (any DiskCache of the same folder), read-only
+        like a read from disk. Arrays that are still writeable are copied, so the entry is what they
+        hold now. The thread is not
         a daemon, so the interpreter waits for it at exit; :func:`flush` waits for it explicitly
         (the ``lines3d`` command, which leaves through ``os._exit``). Returns whether it was queued."""
         global _WRITER
         arrays = self._storable(arrays)
         if arrays is None:
             return False
-        arrays = {name: np.array(a) if a.flags.writeable else a for name, a in arrays.items()}
+        arrays = {name: _read_only_copy(a) if a.flags.writeable else a for name, a in arrays.items()}
         with _PENDING_LOCK:
             _PENDING[self.path(key)] = (self, key, arrays)
             if _WRITER is None:
@@ -294,6 +295,12 @@ class DiskCache:
                 os.remove(path)
             except OSError:
                 pass
+
+
+def _read_only_copy(a):
+    a = np.array(a)
+    a.flags.writeable = False
+    return a
 
 
 def _write_pending():

@@ -274,6 +274,7 @@ def test_put_later_writes_in_the_background_and_serves_the_queue(tmp_path, monke
     assert not os.path.exists(cache.path(key)), "written before the writer was let go"
     queued = DiskCache(tmp_path).get(key)
     assert np.array_equal(queued["a"], np.arange(10.0)) and queued["f"] is frozen  # read-only: not copied
+    assert not queued["a"].flags.writeable, "read-only, as an entry read from disk is"
     gate.set()
     diskcache.flush()
     assert os.path.exists(cache.path(key)) and cache.writes == 1
