@@ -288,13 +288,33 @@ _LINE_SOURCES = ("drawing.py", "chain.py", "isolines.py", "kernels.py", "fields.
 
 def _chained(name, kind, fields, mesh, opts) -> Polylines:
     """The chained polylines of one kind; view-independent kinds are kept on the mesh, and in its disk
-    cache when it has one (ridges and valleys of a 1M-face mesh: 0.1 s of a cached CLI run)."""
+    cache when it has one (ridges and valleys of a 1M-face mesh: 0.1 s of a cached CLI run), keyed by
+    the options they depend on (``kind.options``), which are all their function may read."""
     if kind.view_dependent:
         return chain(kind.function(fields))
     from .diskcache import sources_hash
 
-    return mesh._kept(f"polylines {name}", Polylines.from_arrays, lambda: chain(kind.function(fields)),
-                      code=sources_hash(_LINE_SOURCES), **opts)
+    def compute():
+        every, fields.options = fields.options, _OnlyOptions(fields.options, kind.options, name)
+        try:
+            return chain(kind.function(fields))
+        finally:
+            fields.options = every
+
+    return mesh._kept(f"polylines {name}", Polylines.from_arrays, compute, code=sources_hash(_LINE_SOURCES),
+                      **{k: opts[k] for k in kind.options})
+
+
+class _OnlyOptions(dict):
+    """The options a view-independent kind declares: reading another one is a bug, as its cached
+    polylines are keyed by these only (a stale entry would be drawn for another value)."""
+
+    def __init__(self, options, names, kind):
+        super().__init__({k: options[k] for k in names})
+        self.kind = kind
+
+    def __missing__(self, key):
+        raise KeyError(f"line kind {self.kind!r} read the option {key!r}, which its Kind.options leave out")
 
 
 def _layer(P: Polylines, camera, depth, opts) -> Layer:

@@ -426,8 +426,9 @@ def test_package_stamp_changes_with_a_reinstall_and_never_imports(tmp_path, monk
 
 def test_view_independent_lines_come_from_the_cache(torus, tmp_path, monkeypatch):
     """Ridges and valleys do not depend on the view: a cached mesh in a new process (a new Mesh here)
-    reads their polylines instead of extracting them, and draws the same bytes. Another option value is
-    another entry; an entry whose arrays do not fit together is a miss, deleted, and computed again."""
+    reads their polylines instead of extracting them, and draws the same bytes. Another value of an
+    option they depend on is another entry, one of the view's options is not; an entry whose arrays do
+    not fit together is a miss, deleted, and computed again."""
     from lines3d import drawing
 
     cache = DiskCache(tmp_path)
@@ -447,8 +448,10 @@ def test_view_independent_lines_come_from_the_cache(torus, tmp_path, monkeypatch
 
     assert extract() == (svg, 1)
     assert extract(ridge_threshold=0.5)[1] == 3, "another option, another entry"
-    key = DiskCache.key("polylines ridges", DiskCache.digest(*torus),
-                        code=diskcache.sources_hash(drawing._LINE_SOURCES), **drawing._check_options({}))
+    assert extract(sample_step=3.0, min_length=2.0)[1] == 1, "options of the view only: the same entries"
+    defaults = drawing._check_options({})
+    key = DiskCache.key("polylines ridges", DiskCache.digest(*torus), code=diskcache.sources_hash(drawing._LINE_SOURCES),
+                        **{k: defaults[k] for k in ("crease_angle", "smoothing", "ridge_threshold")})
     entry = cache.get(key)
     assert entry is not None and len(entry["offsets"]) > 2
     np.savez(cache.path(key), __key__=np.array(key), **dict(entry, offsets=entry["offsets"][::-1].copy()))

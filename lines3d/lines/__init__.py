@@ -3,7 +3,9 @@
 ``KINDS`` maps each line-kind name to a :class:`Kind`: its function, which takes a
 :class:`~lines3d.fields.ViewFields` and returns Segments whose attributes include
 ``strength`` in [0, 1], a one-line description, and whether it depends on the view
-(view-independent kinds are chained once per mesh and options, then reused).
+(view-independent kinds are chained once per mesh and options, then reused). A view-independent
+kind also names the extraction options its lines depend on: they key its cached polylines, in
+memory and on disk, and its function may read no other (:func:`lines3d.drawing._chained` checks).
 """
 from typing import Callable, NamedTuple
 
@@ -17,17 +19,23 @@ class Kind(NamedTuple):
     function: Callable
     description: str
     view_dependent: bool
+    options: tuple = ()
 
+
+_RIDGE_OPTIONS = ("crease_angle", "smoothing", "ridge_threshold")  # the curvature, then the threshold
 
 KINDS = {
     "contours": Kind(contours, "occluding contours: the zero set of n.v where kr >= 0, plus silhouette creases",
                      True),
     "suggestive_contours": Kind(suggestive_contours, "kr = 0 where D_w kr > 0: almost-contours (DeCarlo 2003)",
                                 True),
-    "ridges": Kind(ridges, "maxima of the largest curvature k1 > 0 along its direction (Ohtake 2004)", False),
-    "valleys": Kind(valleys, "minima of the largest-magnitude curvature k1 < 0 along its direction", False),
+    "ridges": Kind(ridges, "maxima of the largest curvature k1 > 0 along its direction (Ohtake 2004)", False,
+                   _RIDGE_OPTIONS),
+    "valleys": Kind(valleys, "minima of the largest-magnitude curvature k1 < 0 along its direction", False,
+                    _RIDGE_OPTIONS),
     "apparent_ridges": Kind(apparent_ridges, "maxima of the view-dependent curvature q1 along t1 (Judd 2007)",
                             True),
-    "creases": Kind(creases, "edges whose dihedral deviation exceeds --crease-angle", False),
-    "boundaries": Kind(boundaries, "edges with exactly one face (open rims and holes)", False),
+    "creases": Kind(creases, "edges whose dihedral deviation exceeds --crease-angle", False,
+                    ("crease_angle", "crease_min_length")),
+    "boundaries": Kind(boundaries, "edges with exactly one face (open rims and holes)", False, ("crease_angle",)),
 }
