@@ -185,10 +185,7 @@ class DiskCache:
         """Delete the entry ``key`` (unreadable, or its content did not fit its mesh)."""
         self.rejected += 1
         log.info("ignoring the unreadable cache entry %s (%s)", self.path(key), why)
-        try:
-            os.remove(self.path(key))
-        except OSError:
-            pass
+        _remove(self.path(key))
 
     def put(self, key, arrays) -> bool:
         """Store ``arrays`` (dict of name -> array) under ``key`` atomically, then evict to the
@@ -209,10 +206,7 @@ class DiskCache:
             return False
         finally:
             if tmp is not None:
-                try:
-                    os.remove(tmp)
-                except OSError:
-                    pass
+                _remove(tmp)
         self.writes += 1
         self.evict()
         return True
@@ -222,9 +216,9 @@ class DiskCache:
         1M-face mesh's smooth surface (107 MB) took 0.8 s, its curvature 0.3 s. Until the entry is
         written, :meth:`get` returns it from the queue (any DiskCache of the same folder), read-only
         like a read from disk. Arrays that are still writeable are copied, so the entry is what they
-        hold now. The thread is not
-        a daemon, so the interpreter waits for it at exit; :func:`flush` waits for it explicitly
-        (the ``lines3d`` command, which leaves through ``os._exit``). Returns whether it was queued."""
+        hold now. The thread is not a daemon, so the interpreter waits for it at exit; :func:`flush`
+        waits for it explicitly (the ``lines3d`` command, which leaves through ``os._exit``). Returns
+        whether it was queued."""
         global _WRITER
         arrays = self._storable(arrays)
         if arrays is None:
@@ -248,20 +242,23 @@ class DiskCache:
 
     def entries(self):
         """[(path, bytes, mtime)] of the entries, oldest first."""
+        return _entries(self._files())
+
+    def _files(self):
+        """[(path, bytes, mtime)] of every file in the folder (entries and temporary files)."""
         out = []
         try:
             names = os.listdir(self.directory)
         except OSError:
             return out
         for name in names:
-            if name.endswith(".npz"):
-                p = os.path.join(self.directory, name)
-                try:
-                    st = os.stat(p)
-                except OSError:  # removed meanwhile by another process
-                    continue
-                out.append((p, st.st_size, st.st_mtime))
-        return sorted(out, key=lambda e: e[2])
+            p = os.path.join(self.directory, name)
+            try:
+                st = os.stat(p)
+            except OSError:  # removed meanwhile by another process
+                continue
+            out.append((p, st.st_size, st.st_mtime))
+        return out
 
     def total_bytes(self) -> int:
         return sum(e[1] for e in self.entries())
@@ -269,32 +266,36 @@ class DiskCache:
     def evict(self):
         """Delete the least recently used entries until at most ``limit`` bytes remain, and the
         temporary files of writes that never finished (older than :data:`STALE_TMP_SECONDS`)."""
-        try:
-            stale = time.time() - STALE_TMP_SECONDS
-            for name in os.listdir(self.directory):
-                p = os.path.join(self.directory, name)
-                if name.startswith(".") and name.endswith(".tmp") and os.stat(p).st_mtime < stale:
-                    os.remove(p)
-        except OSError:
-            pass
-        entries = self.entries()
+        files = self._files()  # one listing for both
+        stale = time.time() - STALE_TMP_SECONDS
+        for path, _, mtime in files:
+            if os.path.basename(path).startswith(".") and path.endswith(".tmp") and mtime < stale:
+                _remove(path)
+        entries = _entries(files)
         total = sum(e[1] for e in entries)
         for path, size, _ in entries:
             if total <= self.limit:
                 break
-            try:
-                os.remove(path)
-            except OSError:
-                pass
+            _remove(path)
             total -= size
 
     def clear(self):
         """Delete every entry."""
         for path, _, _ in self.entries():
-            try:
-                os.remove(path)
-            except OSError:
-                pass
+            _remove(path)
+
+
+def _entries(files):
+    """The ``.npz`` entries of :meth:`DiskCache._files`, oldest first."""
+    return sorted((f for f in files if f[0].endswith(".npz")), key=lambda e: e[2])
+
+
+def _remove(path):
+    """Delete ``path`` if it is there (another process may have deleted it first)."""
+    try:
+        os.remove(path)
+    except OSError:
+        pass
 
 
 def _read_only_copy(a):
