@@ -17,8 +17,11 @@ work is not measured by their first argument (the rasterizer's includes the whol
 """
 from __future__ import annotations
 
+import contextlib
 import functools
+import itertools
 import logging
+import os
 import threading
 import types
 
@@ -102,11 +105,15 @@ def jit(func, parallel=False, inline=False):
 #: False: load cached kernels through numba's own path (the tests compare the two).
 QUICK_LOAD = True
 #: Called (no arguments) once per process, before the first kernel that numba's disk cache does not
-#: hold compiles: the first run after installing compiles every kernel it uses (about a minute for the
-#: built-in example here, longer with a large mesh's parallel builds). The CLI shows it on its
-#: progress bar; it is also logged (logger ``"lines3d"``, INFO).
+#: hold compiles: the first run after installing compiles every kernel it uses (about 40 s for the
+#: built-in example here, with lines3d._ahead's helper process compiling on the other core; 66-70 s
+#: without). The CLI shows it on its progress bar; it is also logged (logger ``"lines3d"``, INFO).
 on_first_compile = None
 _announced = False
+
+
+#: None, or a list that every kernel's first call in this process appends its job to (lines3d._ahead).
+RECORD = None
 
 
 def _compiling():
@@ -116,6 +123,9 @@ def _compiling():
     _announced = True
     logging.getLogger("lines3d").info("compiling numba kernels (the first run after installing; later runs "
                                       "load them from numba's disk cache)")
+    from . import _ahead
+
+    _ahead.start()
     if on_first_compile is not None:
         on_first_compile()
 
@@ -135,29 +145,87 @@ def _load_without_refresh(dispatcher):
     cls = _quick_cache_class()
     if cls is not None and type(getattr(dispatcher, "_cache", None)) is cls.__base__:
         dispatcher._cache.__class__ = cls
+        if type(getattr(dispatcher._cache, "_cache_file", None)) is cls.file_class.__base__:
+            dispatcher._cache._cache_file.__class__ = cls.file_class
 
 
 @functools.cache
 def _quick_cache_class():
     """numba's FunctionCache with a load_overload that skips the target refresh (None if numba differs)."""
     try:
-        from numba.core.caching import FunctionCache
+        from numba.core.caching import FunctionCache, IndexDataCacheFile
         from numba.core.runtime import rtsys
     except ImportError:  # pragma: no cover - another numba layout
         return None
-    if not all(hasattr(FunctionCache, a) for a in ("_load_overload", "_guard_against_spurious_io_errors")):
+    if not all(hasattr(FunctionCache, a) for a in ("_load_overload", "_guard_against_spurious_io_errors")) or \
+            not all(hasattr(IndexDataCacheFile, a) for a in ("_load_index", "_save_index", "_save_data",
+                                                            "_data_name")):
         return None  # pragma: no cover
 
     class QuickLoadCache(FunctionCache):
+        file_class = _locked_file_class(IndexDataCacheFile)
+
         def load_overload(self, sig, target_context):
-            if not QUICK_LOAD:
-                out = super().load_overload(sig, target_context)
-            else:
-                rtsys.initialize(target_context)
-                with self._guard_against_spurious_io_errors():
-                    out = self._load_overload(sig, target_context)
-            if out is None:  # not in the cache: numba compiles it next
+            if RECORD is not None:
+                from ._ahead import job_key
+
+                RECORD.append(job_key(self._py_func, sig))
+            out = self._load(sig, target_context)
+            if out is None:  # not in the cache: numba compiles it next, unless the helper has
                 _compiling()
+                from ._ahead import helper_compiled
+
+                if helper_compiled(self._py_func, sig):
+                    out = self._load(sig, target_context)
             return out
 
+        def _load(self, sig, target_context):
+            if not QUICK_LOAD:
+                return super().load_overload(sig, target_context)
+            rtsys.initialize(target_context)
+            with self._guard_against_spurious_io_errors():
+                return self._load_overload(sig, target_context)
+
     return QuickLoadCache
+
+
+def _locked_file_class(base):
+    """numba's IndexDataCacheFile, saving under a lock on its folder (POSIX), data file first.
+
+    numba's own save reads the index, picks the first free data-file number, writes the index and
+    then the data: two processes compiling other signatures of one kernel at once (lines3d._ahead's
+    helper and its parent, or two first runs) can lose an index entry or overwrite each other's data
+    file under an entry that names another signature. Under the lock each save sees the others', and
+    a reader never finds an index entry whose data is not yet written.
+    """
+
+    class LockedIndexDataCacheFile(base):
+        def save(self, key, data):
+            with _folder_lock(self._cache_path):
+                overloads = self._load_index()
+                name = overloads.get(key)
+                if name is None:
+                    used = set(overloads.values())
+                    name = next(n for n in map(self._data_name, itertools.count(1)) if n not in used)
+                self._save_data(name, data)
+                overloads[key] = name
+                self._save_index(overloads)
+
+    return LockedIndexDataCacheFile
+
+
+@contextlib.contextmanager
+def _folder_lock(folder):
+    """An exclusive lock on ``folder`` (a file in it), between processes; a no-op where fcntl is missing."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    os.makedirs(folder, exist_ok=True)
+    fd = os.open(os.path.join(folder, "lines3d-cache.lock"), os.O_CREAT | os.O_RDWR, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock

@@ -331,7 +331,7 @@ class _Progress:
 
     def _compiling(self):
         """From the first kernel compile on (the first run after installing), every stage says so."""
-        self._note = " (first run: compiling, about a minute)"
+        self._note = " (first run: compiling, under a minute)"
         self.bar.set_description_str(self._text + self._note)
         self.bar.refresh()
 
@@ -451,6 +451,8 @@ def run():
     reaped; the standard streams and logging are flushed here.
     """
     code = main()
+    if "lines3d._ahead" in sys.modules:
+        sys.modules["lines3d._ahead"].stop()  # the first run's compile helper, if it is still running
     if code != 130 and "lines3d.diskcache" in sys.modules:  # not after Ctrl-C: the writes are atomic
         sys.modules["lines3d.diskcache"].flush()  # the disk-cache entries still being written
     logging.shutdown()

@@ -1,0 +1,280 @@
+"""The first compile of the kernels, on both cores: a helper process compiles ahead of this one.
+
+numba compiles under one lock, so the first run after installing spent about a minute compiling on
+one core while the other idled. On its first cache miss (:func:`lines3d._jit._compiling`) a process
+starts one helper (``python -m lines3d._ahead``). The helper compiles the jobs of ``kernel_jobs.txt``
+(a kernel and its argument types, in the order lines3d's drawings first call them) from the last
+backwards, while this process compiles what it needs in its own order, from the first.
+
+A job is claimed by creating the file named by its index in a folder both processes share
+(``O_EXCL``), so each job is compiled by one of them. When this process needs a job the helper has
+claimed, it waits for the helper's ``done`` line and loads the result from numba's disk cache. numba's
+cache files are written under a lock (:func:`lines3d._jit._locked_file_class`), so a kernel that two
+jobs call is safely compiled by both. The jobs only save time: a job missing from the list, or one the
+helper fails or dies in, is compiled here as before. kernel_jobs.txt is recorded from drawings
+(``python -m lines3d._ahead --record``); tests/test_ahead.py fails when a drawing calls a kernel with
+types it does not list.
+
+The helper exits when every job is claimed, when :func:`stop` is called (at exit) and when its
+parent is gone. It runs on POSIX only; ``LINES3D_COMPILE_AHEAD=0`` turns it off.
+"""
+from __future__ import annotations
+
+import atexit
+import os
+import select
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+#: Each kernel module's function that replaces its kernels by numba dispatchers.
+TRIGGERS = {"lines3d.meshkernels": "compiled", "lines3d.curvature": "_compile", "lines3d.kernels": "compiled",
+            "lines3d.visibility": "_kernels", "lines3d.grid2d": "_kernels", "lines3d.plot": "_compiled"}
+JOBS_FILE = os.path.join(os.path.dirname(__file__), "kernel_jobs.txt")
+#: A claimed job not done after this long (s) is compiled here: the helper is stuck.
+JOB_TIMEOUT = 300.0
+
+_helper = None  # the running helper: a _Helper, or None
+_in_helper = False  # True in the helper process itself
+
+
+def job_key(py_func, sig) -> str:
+    """A job's line in kernel_jobs.txt: ``module:qualname<TAB>repr(argument types)``."""
+    return f"{py_func.__module__}:{py_func.__qualname__}\t{tuple(sig)!r}"
+
+
+def read_jobs(path=JOBS_FILE) -> list:
+    try:
+        with open(path, encoding="utf-8") as f:
+            return [line.rstrip("\n") for line in f if line.strip() and not line.startswith("#")]
+    except OSError:
+        return []
+
+
+class _Helper:
+    """The helper process and the claims folder this process shares with it."""
+
+    def __init__(self, jobs, jobs_file):
+        self.index = {key: i for i, key in enumerate(jobs)}
+        self.folder = tempfile.mkdtemp(prefix="lines3d-compile-")
+        self.done, self.failed = set(), set()
+        self.owner = os.getpid()  # a forked child must not read the helper's answers
+        self.proc = subprocess.Popen([sys.executable, "-m", "lines3d._ahead", self.folder, str(os.getpid()), jobs_file],
+                                     stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                     env={**os.environ, "PYTHONWARNINGS": "ignore"})
+        self._buffer = b""
+
+    def claim(self, i) -> bool:
+        return _claim(self.folder, i)
+
+    def wait(self, i) -> bool:
+        """Wait for the helper to finish job ``i``: True if it did, False if it failed, died or stalled."""
+        deadline = time.monotonic() + JOB_TIMEOUT
+        while i not in self.done:
+            left = deadline - time.monotonic()
+            if i in self.failed or left <= 0 or not self._read(left):
+                return False
+        return True
+
+    def _read(self, timeout) -> bool:
+        """Read the helper's next lines into ``done``; False at its end or on timeout."""
+        out = self.proc.stdout
+        if not select.select([out], [], [], timeout)[0]:
+            return False
+        chunk = os.read(out.fileno(), 65536)
+        if not chunk:
+            return False
+        self._buffer += chunk
+        *lines, self._buffer = self._buffer.split(b"\n")
+        for line in lines:
+            word, _, i = line.partition(b" ")
+            if word in (b"done", b"failed"):
+                (self.done if word == b"done" else self.failed).add(int(i))
+        return True
+
+    def stop(self):
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(5)
+            except subprocess.TimeoutExpired:  # pragma: no cover - it ignores SIGTERM
+                self.proc.kill()
+                self.proc.wait()
+        self.proc.stdout.close()
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+
+def _claim(folder, i) -> bool:
+    try:
+        os.close(os.open(os.path.join(folder, str(i)), os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+        return True
+    except FileExistsError:
+        return False
+
+
+def start():
+    """Start the helper, once per process (called on the first compile; see the module docstring)."""
+    global _helper
+    if (_helper is not None or _in_helper or os.name != "posix" or os.environ.get("LINES3D_COMPILE_AHEAD") == "0"
+            or not sys.executable):
+        return
+    jobs_file = JOBS_FILE
+    jobs = read_jobs(jobs_file)
+    if not jobs:
+        return
+    try:
+        _helper = _Helper(jobs, jobs_file)
+    except OSError:  # no process or temporary folder to be had: compile here alone
+        return
+    atexit.register(stop)
+
+
+def stop():
+    """Stop the helper (its finished jobs stay in numba's cache) and remove the claims folder."""
+    global _helper
+    helper, _helper = _helper, None
+    if helper is not None and helper.owner == os.getpid():
+        helper.stop()
+
+
+def helper_compiled(py_func, sig) -> bool:
+    """Called on a cache miss: True if the helper has compiled this job (load it from the cache now).
+
+    False: compile it here. Claims the job first, so that the helper does not compile it too.
+    """
+    helper = _helper
+    if helper is None or helper.owner != os.getpid():
+        return False
+    i = helper.index.get(job_key(py_func, sig))
+    if i is None or helper.claim(i):
+        return False
+    return helper.wait(i)
+
+
+def _dispatchers(module_name):
+    """{qualname: dispatcher} of a kernel module, its kernels compiled (or loaded) on first call."""
+    import importlib
+
+    from ._jit import _BySize
+
+    module = importlib.import_module(module_name)
+    getattr(module, TRIGGERS[module_name])()
+    out = {}
+    for value in vars(module).values():
+        for d in (value.parallel, value.serial) if isinstance(value, _BySize) else (value,):
+            py_func = getattr(d, "py_func", None)
+            if py_func is not None and hasattr(d, "compile"):
+                out[py_func.__qualname__] = d
+    return out
+
+
+def parse_job(key):
+    """(dispatcher, argument types) of a job line; raises KeyError or ValueError if it names none."""
+    from numba.core import types
+
+    name, sig = key.split("\t")
+    module_name, qualname = name.split(":")
+    dispatcher = _dispatchers(module_name)[qualname]
+    namespace = {**vars(types), "bool": types.boolean, "none": types.none}
+    args = eval(sig, {"__builtins__": {}}, namespace)  # noqa: S307 - our own file, numba type names only
+    if not isinstance(args, tuple):
+        raise ValueError(f"not a tuple of numba types: {sig}")
+    return dispatcher, args
+
+
+def _serve(folder, parent, jobs_file):
+    """The helper's loop: claim and compile the jobs from the last, printing ``done i`` after each."""
+    global _in_helper
+    _in_helper = True
+    jobs = read_jobs(jobs_file)
+    for i in range(len(jobs) - 1, -1, -1):
+        if os.getppid() != parent:
+            return
+        if not _claim(folder, i):
+            continue
+        try:
+            dispatcher, args = parse_job(jobs[i])
+            dispatcher.compile(args)
+        except Exception:  # a stale job line: the parent compiles what it needs itself
+            print(f"failed {i}", flush=True)
+            continue
+        print(f"done {i}", flush=True)
+
+
+def record(argv_list):
+    """Run ``lines3d`` once per argument list; the jobs their kernels were first called with.
+
+    For ``python -m lines3d._ahead --record``, which rewrites kernel_jobs.txt. The first command's
+    jobs come last, in the order it called them, so that the helper starts with the ones a first
+    drawing needs last; the jobs that only the later commands call come before them.
+    """
+    from . import _jit, cli
+
+    firsts, known = [], set()
+    _jit.RECORD = []
+    try:
+        for argv in argv_list:
+            before = len(_jit.RECORD)
+            if cli.main(argv) not in (0, None):
+                raise RuntimeError(f"lines3d {' '.join(argv)} failed")
+            new = [k for k in _jit.RECORD[before:] if k not in known]
+            known.update(new)
+            firsts.append(new)
+    finally:
+        _jit.RECORD = None
+    return [k for new in reversed(firsts[1:]) for k in new] + (firsts[0] if firsts else [])
+
+
+def _record_main():
+    from . import examples
+
+    folder = tempfile.mkdtemp(prefix="lines3d-record-")
+    try:
+        import trimesh
+
+        big = []  # meshes above _jit.PARALLEL_MIN_SIZE, for the parallel builds
+        for name, (V, F) in (("vase", examples.vase(400)), ("torus", examples.torus(nu=400, nv=160))):
+            big.append(os.path.join(folder, name + ".ply"))
+            trimesh.Trimesh(V, F, process=False).export(big[-1])
+        every = ",".join(_kinds())
+        out = os.path.join(folder, "out.svg")
+        argvs = [["draw", "--example", "vase", "-o", out, "--no-cache"]]  # the README's first drawing
+        argvs += [["draw", "--example", name, "-o", out, "--no-cache"] for name in ("bolt", "torus")]
+        argvs += [["draw", "--example", name, "-o", out, "--no-cache", "--lines", every, "--hidden"]
+                  for name in ("vase", "bolt")]
+        argvs += [["draw", path, "-o", out, "--no-cache", "--lines", every, "--hidden"] for path in big]
+        argvs += [["draw", path, "-o", out, "--no-cache"] for path in big]
+        jobs = [k for k in record(argvs) if _round_trips(k)]
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    with open(JOBS_FILE, "w", encoding="utf-8") as f:
+        f.write("# numba jobs for the first compile (lines3d._ahead); rewrite: python -m lines3d._ahead --record\n")
+        f.writelines(k + "\n" for k in jobs)
+    print(f"{len(jobs)} jobs written to {JOBS_FILE}")
+
+
+def _kinds():
+    from .drawing import kinds
+
+    return list(kinds())
+
+
+def _round_trips(key):
+    """True if the job's argument types read back as the same types (parse_job can rebuild it)."""
+    try:
+        dispatcher, args = parse_job(key)
+    except Exception:
+        return False
+    return job_key(dispatcher.py_func, args) == key
+
+
+if __name__ == "__main__":
+    # this file runs as __main__: use the package's module, whose flags lines3d._jit reads
+    from lines3d import _ahead
+
+    if sys.argv[1:] == ["--record"]:
+        _ahead._record_main()
+    else:
+        _ahead._serve(sys.argv[1], int(sys.argv[2]), sys.argv[3])

@@ -1,0 +1,144 @@
+"""The first compile on both cores (lines3d._ahead): the helper's jobs, the claims that keep the two
+processes from compiling one job twice, and numba cache files saved under a lock.
+
+The protocol tests run in fresh processes with an empty numba cache (NUMBA_CACHE_DIR), on three small
+kernels, so that they compile in a few seconds.
+"""
+import inspect
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from lines3d import _ahead, _jit
+
+pytestmark = pytest.mark.skipif(os.name != "posix", reason="the helper runs on POSIX only")
+
+
+def test_every_job_names_a_kernel_and_its_argument_types():
+    jobs = _ahead.read_jobs()
+    assert len(jobs) > 50
+    assert len(set(jobs)) == len(jobs)
+    for key in jobs:
+        dispatcher, args = _ahead.parse_job(key)
+        assert len(args) == len(inspect.signature(dispatcher.py_func).parameters), key
+        assert _ahead.job_key(dispatcher.py_func, args) == key  # reads back as the same types
+    with pytest.raises(KeyError):
+        _ahead.parse_job("lines3d.meshkernels:_no_such_kernel\t(int64,)")
+
+
+_RECORD = r"""
+import json, sys
+from lines3d import _ahead, drawing
+out = sys.argv[1]
+every = ",".join(drawing.kinds())
+print(json.dumps(_ahead.record([["draw", "--example", "vase", "-o", out, "--no-cache"],
+                                ["draw", "--example", "bolt", "-o", out, "--no-cache", "--lines", every, "--hidden"]])))
+"""
+
+
+def test_the_jobs_cover_the_readme_drawing_and_every_kind(tmp_path):
+    """A drawing calls no kernel with types missing from kernel_jobs.txt (else: python -m lines3d._ahead --record)."""
+    r = subprocess.run([sys.executable, "-c", _RECORD, str(tmp_path / "out.svg")], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    called = json.loads(r.stdout.strip().splitlines()[-1])
+    assert len(called) > 40
+    missing = sorted(set(called) - set(_ahead.read_jobs()))
+    assert not missing, f"rewrite kernel_jobs.txt (python -m lines3d._ahead --record): {missing[:3]}"
+
+
+def _save_many(cache_file, keys):
+    for key in keys:
+        cache_file.save(key, f"data of {key}")
+
+
+def test_cache_files_saved_by_two_processes_at_once_keep_every_signature(tmp_path):
+    """numba's save (read the index, pick a free data file, write) loses entries when two processes save
+    other signatures of one kernel at once; under the folder lock every entry and its data survive."""
+    cls = _jit._quick_cache_class().file_class
+    make = lambda: cls(cache_path=str(tmp_path), filename_base="kernel-1.py311", source_stamp=("stamp", 1))
+    pids = []
+    for p in range(2):
+        pid = os.fork()
+        if pid == 0:
+            try:
+                _save_many(make(), [f"p{p} key{i}" for i in range(40)])
+            finally:
+                os._exit(0)
+        pids.append(pid)
+    for pid in pids:
+        assert os.waitpid(pid, 0)[1] == 0
+    reader = make()
+    for p in range(2):
+        for i in range(40):
+            assert reader.load(f"p{p} key{i}") == f"data of p{p} key{i}"
+    assert not [f for f in os.listdir(tmp_path) if ".tmp." in f]
+
+
+_PROTOCOL = r"""
+import json, os, sys, time
+from lines3d import _ahead, _jit
+
+jobs_file, mode = sys.argv[1], sys.argv[2]
+_ahead.JOBS_FILE = jobs_file
+jobs = _ahead.read_jobs(jobs_file)
+parsed = [_ahead.parse_job(k) for k in jobs]
+compiled_here = []
+for i, (dispatcher, args) in enumerate(parsed):
+    if i == 1:  # the helper was started by job 0's miss: let it claim the last job, then go on
+        deadline = time.monotonic() + 120
+        while not os.path.exists(os.path.join(_ahead._helper.folder, str(len(jobs) - 1))):
+            assert time.monotonic() < deadline, "the helper never claimed the last job"
+            time.sleep(0.01)
+        if mode == "kill":
+            _ahead._helper.proc.kill()
+    dispatcher.compile(args)
+    compiled_here.append(dispatcher._cache_misses[args])
+helper = _ahead._helper
+folder, done, alive = helper.folder, sorted(helper.done), helper.proc.poll() is None
+_ahead.stop()
+print(json.dumps({"compiled_here": compiled_here, "helper_done": done, "folder_left": os.path.exists(folder),
+                  "helper_alive_before_stop": alive, "helper_exit": helper.proc.returncode}))
+"""
+
+
+def _protocol(tmp_path, mode):
+    jobs = [k for k in _ahead.read_jobs() if k.split("\t")[0] in (
+        "lines3d.meshkernels:_edge_lengths", "lines3d.meshkernels:_unit_rows", "lines3d.meshkernels:_dihedral")]
+    assert len(jobs) >= 3
+    jobs_file = tmp_path / "jobs.txt"
+    jobs_file.write_text("\n".join(jobs) + "\n")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}  # empty: every job compiles
+    env.pop("LINES3D_COMPILE_AHEAD", None)
+    r = subprocess.run([sys.executable, "-c", _PROTOCOL, str(jobs_file), mode], capture_output=True, text=True,
+                       env=env, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return len(jobs), json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def test_the_helper_compiles_from_the_last_job_and_this_process_loads_it(tmp_path):
+    n, out = _protocol(tmp_path, "normal")
+    last = n - 1
+    assert last in out["helper_done"]  # it claimed the last job first and finished it
+    assert out["compiled_here"][last] == 0  # so this process loaded it from the cache: no compile
+    assert out["compiled_here"][0] == 1  # job 0 missed here (and started the helper)
+    for i in range(n):  # every job compiled exactly once, here or there
+        assert out["compiled_here"][i] + (i in out["helper_done"]) == 1, i
+    assert not out["folder_left"]
+
+
+def test_a_helper_that_dies_leaves_its_jobs_to_this_process(tmp_path):
+    n, out = _protocol(tmp_path, "kill")
+    assert out["helper_done"] == [] and out["helper_exit"] is not None and out["helper_exit"] != 0
+    assert out["compiled_here"] == [1] * n  # the claimed last job too, after the helper's end
+    assert not out["folder_left"]
+
+
+def test_the_helper_can_be_turned_off(monkeypatch):
+    monkeypatch.setenv("LINES3D_COMPILE_AHEAD", "0")
+    monkeypatch.setattr(_ahead, "_helper", None)
+    _ahead.start()
+    assert _ahead._helper is None
