@@ -21,6 +21,7 @@ parent is gone. It runs on POSIX only; ``LINES3D_COMPILE_AHEAD=0`` turns it off.
 from __future__ import annotations
 
 import atexit
+import contextlib
 import os
 import select
 import shutil
@@ -203,6 +204,46 @@ def _serve(folder, parent, jobs_file):
         print(f"done {i}", flush=True)
 
 
+_depth = [0]  # how many numba compiles are running, while record() listens
+
+
+def _depth_listener():
+    """A numba event listener that counts the running compiles in ``_depth``."""
+    from numba.core import event
+
+    class CompileDepth(event.Listener):
+        def on_start(self, ev):
+            _depth[0] += 1
+
+        def on_end(self, ev):
+            _depth[0] -= 1
+
+    return CompileDepth()
+
+
+def note(jobs, py_func, sig):
+    """Append a kernel's first call to ``jobs``, unless numba is compiling another kernel that calls it."""
+    if _depth[0] == 0:  # a kernel compiled inside another's compile is not a job
+        jobs.append(job_key(py_func, sig))
+
+
+@contextlib.contextmanager
+def recording():
+    """Collect, in a list it yields, the jobs of the kernels first called from Python meanwhile."""
+    from numba.core import event
+
+    from . import _jit
+
+    listener = _depth_listener()
+    jobs = _jit.RECORD = []
+    event.register("numba:compile", listener)
+    try:
+        yield jobs
+    finally:
+        _jit.RECORD = None
+        event.unregister("numba:compile", listener)
+
+
 def record(argv_list):
     """Run ``lines3d`` once per argument list; the jobs their kernels were first called with.
 
@@ -210,20 +251,17 @@ def record(argv_list):
     jobs come last, in the order it called them, so that the helper starts with the ones a first
     drawing needs last; the jobs that only the later commands call come before them.
     """
-    from . import _jit, cli
+    from . import cli
 
     firsts, known = [], set()
-    _jit.RECORD = []
-    try:
+    with recording() as jobs:
         for argv in argv_list:
-            before = len(_jit.RECORD)
+            before = len(jobs)
             if cli.main(argv) not in (0, None):
                 raise RuntimeError(f"lines3d {' '.join(argv)} failed")
-            new = [k for k in _jit.RECORD[before:] if k not in known]
+            new = [k for k in jobs[before:] if k not in known]
             known.update(new)
             firsts.append(new)
-    finally:
-        _jit.RECORD = None
     return [k for new in reversed(firsts[1:]) for k in new] + (firsts[0] if firsts else [])
 
 

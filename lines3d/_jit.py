@@ -112,7 +112,7 @@ on_first_compile = None
 _announced = False
 
 
-#: None, or a list that every kernel's first call in this process appends its job to (lines3d._ahead).
+#: None, or a list that every kernel's first call from Python appends its job to (lines3d._ahead.record).
 RECORD = None
 
 
@@ -167,9 +167,9 @@ def _quick_cache_class():
 
         def load_overload(self, sig, target_context):
             if RECORD is not None:
-                from ._ahead import job_key
+                from ._ahead import note
 
-                RECORD.append(job_key(self._py_func, sig))
+                note(RECORD, self._py_func, sig)
             out = self._load(sig, target_context)
             if out is None:  # not in the cache: numba compiles it next, unless the helper has
                 _compiling()

@@ -50,6 +50,27 @@ def test_the_jobs_cover_the_readme_drawing_and_every_kind(tmp_path):
     assert not missing, f"rewrite kernel_jobs.txt (python -m lines3d._ahead --record): {missing[:3]}"
 
 
+_NESTED = r"""
+import json
+from lines3d import _ahead
+key = next(k for k in _ahead.read_jobs() if k.startswith("lines3d.curvature:_face_cross_kernel\t"))
+dispatcher, args = _ahead.parse_job(key)
+with _ahead.recording() as jobs:
+    dispatcher.compile(args)  # compiles _row, _axpy and _cross inside it: the cache is empty
+print(json.dumps({"key": key, "jobs": jobs, "misses": sum(dispatcher._cache_misses.values())}))
+"""
+
+
+def test_a_recording_lists_the_kernels_called_from_python_not_those_they_call(tmp_path):
+    """Recorded into an empty cache, as on a clean checkout, the jobs are the same as from a warm one."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "LINES3D_COMPILE_AHEAD": "0"}
+    r = subprocess.run([sys.executable, "-c", _NESTED], capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["misses"] == 1  # it compiled, with its callees
+    assert out["jobs"] == [out["key"]]
+
+
 def _save_many(cache_file, keys):
     for key in keys:
         cache_file.save(key, f"data of {key}")
