@@ -2,9 +2,10 @@
 
 numba compiles under one lock, so the first run after installing spent about a minute compiling on
 one core while the other idled. On its first cache miss (:func:`lines3d._jit._compiling`) a process
-starts one helper (``python -m lines3d._ahead``). The helper compiles the jobs of ``kernel_jobs.txt``
-(a kernel and its argument types, in the order lines3d's drawings first call them) from the last
-backwards, while this process compiles what it needs in its own order, from the first.
+starts one helper process (this module's ``_serve``, on this process's copy of lines3d). The helper
+compiles the jobs of ``kernel_jobs.txt`` (a kernel and its argument types, in the order lines3d's
+drawings first call them) from the last backwards, while this process compiles what it needs in its
+own order, from the first.
 
 A job is claimed by creating the file named by its index in a folder both processes share
 (``O_EXCL``), so each job is compiled by one of them. When this process needs a job the helper has
@@ -62,7 +63,10 @@ class _Helper:
         self.folder = tempfile.mkdtemp(prefix="lines3d-compile-")
         self.done, self.failed = set(), set()
         self.owner = os.getpid()  # a forked child must not read the helper's answers
-        self.proc = subprocess.Popen([sys.executable, "-m", "lines3d._ahead", self.folder, str(os.getpid()), jobs_file],
+        # this process's lines3d, whatever the helper's working directory and sys.path would find first
+        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        code = f"import sys; sys.path.insert(0, {root!r}); from lines3d import _ahead; _ahead._main(sys.argv[1:])"
+        self.proc = subprocess.Popen([sys.executable, "-c", code, self.folder, str(os.getpid()), jobs_file],
                                      stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                                      env={**os.environ, "PYTHONWARNINGS": "ignore"})
         self._buffer = b""
@@ -308,11 +312,15 @@ def _round_trips(key):
     return job_key(dispatcher.py_func, args) == key
 
 
+def _main(argv):
+    if argv == ["--record"]:
+        _record_main()
+    else:
+        _serve(argv[0], int(argv[1]), argv[2])
+
+
 if __name__ == "__main__":
     # this file runs as __main__: use the package's module, whose flags lines3d._jit reads
     from lines3d import _ahead
 
-    if sys.argv[1:] == ["--record"]:
-        _ahead._record_main()
-    else:
-        _ahead._serve(sys.argv[1], int(sys.argv[2]), sys.argv[3])
+    _ahead._main(sys.argv[1:])
