@@ -17,7 +17,8 @@ helper fails or dies in, is compiled here as before. kernel_jobs.txt is recorded
 types it does not list.
 
 The helper exits when every job is claimed, when :func:`stop` is called (at exit) and when its
-parent is gone. It runs on POSIX only; ``LINES3D_COMPILE_AHEAD=0`` turns it off.
+parent is gone. It runs on POSIX only; ``LINES3D_COMPILE_AHEAD=0`` turns it off, and with
+``LINES3D_DEBUG`` set its errors go to this process's stderr.
 """
 from __future__ import annotations
 
@@ -67,7 +68,8 @@ class _Helper:
         root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
         code = f"import sys; sys.path.insert(0, {root!r}); from lines3d import _ahead; _ahead._main(sys.argv[1:])"
         self.proc = subprocess.Popen([sys.executable, "-c", code, self.folder, str(os.getpid()), jobs_file],
-                                     stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                     stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                     stderr=None if os.environ.get("LINES3D_DEBUG") else subprocess.DEVNULL,
                                      env={**os.environ, "PYTHONWARNINGS": "ignore"})
         self._buffer = b""
 
