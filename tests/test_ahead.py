@@ -163,3 +163,27 @@ def test_the_helper_can_be_turned_off(monkeypatch):
     monkeypatch.setattr(_ahead, "_helper", None)
     _ahead.start()
     assert _ahead._helper is None
+
+
+_CLI_EXIT = r"""
+import sys
+from lines3d import _ahead, cli
+_ahead.JOBS_FILE = sys.argv[1]
+_ahead.start()  # as a first compile would
+print(_ahead._helper.proc.pid, flush=True)
+sys.argv = ["lines3d", "kinds"]
+cli.run()  # ends in os._exit: no atexit hooks
+"""
+
+
+def test_the_command_stops_the_helper_before_it_exits(tmp_path):
+    jobs_file = tmp_path / "jobs.txt"
+    jobs_file.write_text("\n".join(_ahead.read_jobs()) + "\n")  # a minute of compiles into an empty cache
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    env.pop("LINES3D_COMPILE_AHEAD", None)
+    r = subprocess.run([sys.executable, "-c", _CLI_EXIT, str(jobs_file)], capture_output=True, text=True, env=env,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    pid = int(r.stdout.splitlines()[0])
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)  # stopped and reaped, not left compiling
