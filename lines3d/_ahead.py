@@ -17,7 +17,7 @@ helper fails or dies in, is compiled here as before. kernel_jobs.txt is recorded
 types it does not list.
 
 The helper exits when every job is claimed, when :func:`stop` is called (at exit) and when its
-parent is gone. It runs on POSIX only; ``LINES3D_COMPILE_AHEAD=0`` turns it off, and with
+parent is gone, and removes the claims folder (a job claimed after that is compiled by its claimant). It runs on POSIX only; ``LINES3D_COMPILE_AHEAD=0`` turns it off, and with
 ``LINES3D_DEBUG`` set its errors go to this process's stderr.
 """
 from __future__ import annotations
@@ -114,11 +114,14 @@ class _Helper:
 
 
 def _claim(folder, i) -> bool:
+    """Claim job ``i``: True if this process got it (or the folder is gone: nobody else will)."""
     try:
         os.close(os.open(os.path.join(folder, str(i)), os.O_CREAT | os.O_EXCL | os.O_WRONLY))
         return True
     except FileExistsError:
         return False
+    except FileNotFoundError:
+        return True
 
 
 def start():
@@ -197,7 +200,10 @@ def _serve(folder, parent, jobs_file):
     _in_helper = True
     jobs = read_jobs(jobs_file)
     for i in range(len(jobs) - 1, -1, -1):
-        if os.getppid() != parent:
+        if os.getppid() != parent:  # the parent died without stopping us: tidy up its claims folder
+            shutil.rmtree(folder, ignore_errors=True)
+            return
+        if not os.path.isdir(folder):  # stopped
             return
         if not _claim(folder, i):
             continue
@@ -208,6 +214,7 @@ def _serve(folder, parent, jobs_file):
             print(f"failed {i}", flush=True)
             continue
         print(f"done {i}", flush=True)
+    shutil.rmtree(folder, ignore_errors=True)  # every job claimed: the parent compiles any other itself
 
 
 _depth = [0]  # how many numba compiles are running, while record() listens

@@ -187,3 +187,31 @@ def test_the_command_stops_the_helper_before_it_exits(tmp_path):
     pid = int(r.stdout.splitlines()[0])
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)  # stopped and reaped, not left compiling
+
+
+_ORPHAN = r"""
+import os, sys
+from lines3d import _ahead
+_ahead.JOBS_FILE = sys.argv[1]
+_ahead.start()
+print(_ahead._helper.folder, flush=True)
+os._exit(0)  # killed, in effect: no stop(), no atexit
+"""
+
+
+def test_a_helper_whose_parent_died_removes_the_claims_folder_and_ends(tmp_path):
+    import time
+
+    jobs = [k for k in _ahead.read_jobs() if k.startswith("lines3d.meshkernels:")][:3]
+    jobs_file = tmp_path / "jobs.txt"
+    jobs_file.write_text("\n".join(jobs) + "\n")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    env.pop("LINES3D_COMPILE_AHEAD", None)
+    r = subprocess.run([sys.executable, "-c", _ORPHAN, str(jobs_file)], capture_output=True, text=True, env=env,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    folder = r.stdout.splitlines()[0]
+    deadline = time.monotonic() + 300
+    while os.path.exists(folder):  # the helper notices before its next job
+        assert time.monotonic() < deadline, "the orphaned helper left its claims folder"
+        time.sleep(0.1)
