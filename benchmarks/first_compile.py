@@ -22,13 +22,13 @@ def main():
     args = ap.parse_args()
     walls = {"off": [], "on": []}
     outputs = {}
+    what = (["--example", "vase"] if args.mesh is None else
+            [os.path.abspath(args.mesh), "--no-cache", "--lines",
+             "contours,suggestive_contours,ridges,valleys,apparent_ridges,boundaries"])
     with tempfile.TemporaryDirectory(prefix="lines3d-first-compile-") as tmp:
         for r in range(args.repeats):
             for mode in ("off", "on"):
                 out = os.path.join(tmp, f"{mode}{r}.svg")
-                what = (["--example", "vase"] if args.mesh is None else
-                        [args.mesh, "--no-cache", "--lines",
-                         "contours,suggestive_contours,ridges,valleys,apparent_ridges,boundaries"])
                 env = {**os.environ, "NUMBA_CACHE_DIR": tempfile.mkdtemp(dir=tmp)}
                 env.pop("LINES3D_COMPILE_AHEAD", None)
                 if mode == "off":

@@ -17,7 +17,8 @@ helper fails or dies in, is compiled here as before. kernel_jobs.txt is recorded
 types it does not list.
 
 The helper exits when every job is claimed, when :func:`stop` is called (at exit) and when its
-parent is gone, and removes the claims folder (a job claimed after that is compiled by its claimant). It runs on POSIX only; ``LINES3D_COMPILE_AHEAD=0`` turns it off, and with
+parent is gone, and removes the claims folder (a job claimed after that is compiled by its
+claimant). It runs on POSIX only; ``LINES3D_COMPILE_AHEAD=0`` turns it off, and with
 ``LINES3D_DEBUG`` set its errors go to this process's stderr.
 """
 from __future__ import annotations
@@ -72,9 +73,6 @@ class _Helper:
                                      stderr=None if os.environ.get("LINES3D_DEBUG") else subprocess.DEVNULL,
                                      env={**os.environ, "PYTHONWARNINGS": "ignore"})
         self._buffer = b""
-
-    def claim(self, i) -> bool:
-        return _claim(self.folder, i)
 
     def wait(self, i) -> bool:
         """Wait for the helper to finish job ``i``: True if it did, False if it failed, died or stalled."""
@@ -158,7 +156,7 @@ def helper_compiled(py_func, sig) -> bool:
     if helper is None or helper.owner != os.getpid():
         return False
     i = helper.index.get(job_key(py_func, sig))
-    if i is None or helper.claim(i):
+    if i is None or _claim(helper.folder, i):
         return False
     return helper.wait(i)
 
@@ -217,43 +215,34 @@ def _serve(folder, parent, jobs_file):
     shutil.rmtree(folder, ignore_errors=True)  # every job claimed: the parent compiles any other itself
 
 
-_depth = [0]  # how many numba compiles are running, while record() listens
-
-
-def _depth_listener():
-    """A numba event listener that counts the running compiles in ``_depth``."""
-    from numba.core import event
-
-    class CompileDepth(event.Listener):
-        def on_start(self, ev):
-            _depth[0] += 1
-
-        def on_end(self, ev):
-            _depth[0] -= 1
-
-    return CompileDepth()
-
-
-def note(jobs, py_func, sig):
-    """Append a kernel's first call to ``jobs``, unless numba is compiling another kernel that calls it."""
-    if _depth[0] == 0:  # a kernel compiled inside another's compile is not a job
-        jobs.append(job_key(py_func, sig))
-
-
 @contextlib.contextmanager
 def recording():
-    """Collect, in a list it yields, the jobs of the kernels first called from Python meanwhile."""
+    """Collect, in a list it yields, the jobs of the kernels first called from Python meanwhile: not
+    those numba compiles inside another kernel's compile (a numba event listener counts those)."""
     from numba.core import event
 
     from . import _jit
 
-    listener = _depth_listener()
-    jobs = _jit.RECORD = []
+    jobs, depth = [], [0]
+
+    class CompileDepth(event.Listener):
+        def on_start(self, ev):
+            depth[0] += 1
+
+        def on_end(self, ev):
+            depth[0] -= 1
+
+    def on_load(py_func, sig):
+        if depth[0] == 0:
+            jobs.append(job_key(py_func, sig))
+
+    listener = CompileDepth()
+    _jit.on_load = on_load
     event.register("numba:compile", listener)
     try:
         yield jobs
     finally:
-        _jit.RECORD = None
+        _jit.on_load = None
         event.unregister("numba:compile", listener)
 
 
@@ -280,6 +269,7 @@ def record(argv_list):
 
 def _record_main():
     from . import examples
+    from .drawing import kinds
 
     folder = tempfile.mkdtemp(prefix="lines3d-record-")
     try:
@@ -289,7 +279,7 @@ def _record_main():
         for name, (V, F) in (("vase", examples.vase(400)), ("torus", examples.torus(nu=400, nv=160))):
             big.append(os.path.join(folder, name + ".ply"))
             trimesh.Trimesh(V, F, process=False).export(big[-1])
-        every = ",".join(_kinds())
+        every = ",".join(kinds())
         out = os.path.join(folder, "out.svg")
         argvs = [["draw", "--example", "vase", "-o", out, "--no-cache"]]  # the README's first drawing
         argvs += [["draw", "--example", name, "-o", out, "--no-cache"] for name in ("bolt", "torus")]
@@ -304,12 +294,6 @@ def _record_main():
         f.write("# numba jobs for the first compile (lines3d._ahead); rewrite: python -m lines3d._ahead --record\n")
         f.writelines(k + "\n" for k in jobs)
     print(f"{len(jobs)} jobs written to {JOBS_FILE}")
-
-
-def _kinds():
-    from .drawing import kinds
-
-    return list(kinds())
 
 
 def _round_trips(key):

@@ -112,8 +112,9 @@ on_first_compile = None
 _announced = False
 
 
-#: None, or a list that every kernel's first call from Python appends its job to (lines3d._ahead.record).
-RECORD = None
+#: None, or called as ``on_load(py_func, argument types)`` on every kernel's first load attempt in
+#: this process, hit or miss (lines3d._ahead.recording).
+on_load = None
 
 
 def _compiling():
@@ -166,10 +167,8 @@ def _quick_cache_class():
         file_class = _locked_file_class(IndexDataCacheFile)
 
         def load_overload(self, sig, target_context):
-            if RECORD is not None:
-                from ._ahead import note
-
-                note(RECORD, self._py_func, sig)
+            if on_load is not None:
+                on_load(self._py_func, sig)
             out = self._load(sig, target_context)
             if out is None:  # not in the cache: numba compiles it next, unless the helper has
                 _compiling()
@@ -216,13 +215,13 @@ def _locked_file_class(base):
 
 @contextlib.contextmanager
 def _folder_lock(folder):
-    """An exclusive lock on ``folder`` (a file in it), between processes; a no-op where fcntl is missing."""
+    """An exclusive lock on ``folder`` (a file in it, which exists: numba made it before saving), between
+    processes; a no-op where fcntl is missing."""
     try:
         import fcntl
     except ImportError:  # pragma: no cover - not POSIX
         yield
         return
-    os.makedirs(folder, exist_ok=True)
     fd = os.open(os.path.join(folder, "lines3d-cache.lock"), os.O_CREAT | os.O_RDWR, 0o644)
     try:
         fcntl.flock(fd, fcntl.LOCK_EX)
