@@ -192,6 +192,38 @@ def parse_job(key):
     return dispatcher, args
 
 
+#: The order :func:`preload` loads the modules' kernels in: a drawing's view and SVG first (a run with
+#: cached curvature needs only those), then the mesh and curvature kernels.
+PRELOAD_ORDER = ("lines3d.kernels", "lines3d.visibility", "lines3d.grid2d", "lines3d.plot",
+                 "lines3d.meshkernels", "lines3d.curvature")
+
+
+def preload(jobs_file=JOBS_FILE):
+    """Load the jobs' machine code from numba's disk cache, in this thread; compile none of them.
+
+    The lines3d command runs this in its background thread while the main thread reads and repairs a
+    large mesh, mostly in numpy and nogil kernels, so that the drawing finds its kernels loaded (about
+    0.4 s of loads at 1M faces). A job the cache lacks is skipped: the first run compiles as before.
+    """
+    from . import _jit
+
+    if _jit.on_load is not None:  # recording which kernels a drawing calls: load nothing else
+        return
+    rank = {m: r for r, m in enumerate(PRELOAD_ORDER)}
+    jobs = sorted(read_jobs(jobs_file), key=lambda k: rank.get(k.split(":", 1)[0], len(rank)))  # stable
+    _jit.loading_only.active = True
+    try:
+        for key in jobs:
+            with _jit.LOADING:
+                try:
+                    dispatcher, args = parse_job(key)
+                    dispatcher.compile(args)
+                except Exception:  # not in the cache (_jit.NotCached), or a stale line: the drawing will see
+                    pass
+    finally:
+        _jit.loading_only.active = False
+
+
 def _serve(folder, parent, jobs_file):
     """The helper's loop: claim and compile the jobs from the last, printing ``done i`` after each."""
     global _in_helper

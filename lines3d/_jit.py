@@ -112,6 +112,18 @@ on_first_compile = None
 _announced = False
 
 
+#: Set in a thread that only loads cached kernels (lines3d._ahead.preload): a miss raises NotCached there
+#: instead of compiling.
+loading_only = threading.local()
+#: Held by that thread while it loads a kernel (it takes numba's and this module's locks meanwhile);
+#: lines3d.libigl_fit forks under it, so that no child starts with one of those locks taken.
+LOADING = threading.Lock()
+
+
+class NotCached(Exception):
+    """A kernel signature numba's disk cache does not hold, asked for by a loading-only thread."""
+
+
 #: None, or called as ``on_load(py_func, argument types)`` on every kernel's first load attempt in
 #: this process, hit or miss (lines3d._ahead.recording).
 on_load = None
@@ -170,6 +182,8 @@ def _quick_cache_class():
             if on_load is not None:
                 on_load(self._py_func, sig)
             out = self._load(sig, target_context)
+            if out is None and getattr(loading_only, "active", False):
+                raise NotCached(sig)
             if out is None:  # not in the cache: numba compiles it next, unless the helper has
                 _compiling()
                 from ._ahead import helper_compiled

@@ -420,9 +420,27 @@ def _verbose():
     log.setLevel(logging.INFO)
 
 
-def _import_numba_meanwhile():
+#: From this input file size on, the lines3d command's background thread also loads the kernels
+#: (lines3d._ahead.preload): about 0.4 s of loads hide beside the reading and repair of a 1M-face mesh,
+#: which run mostly without the GIL. Beside a small mesh's Python they compete for the GIL instead
+#: (the README's drawing took 1.29 -> 1.48 s, a 100k-face OBJ 1.06x, the 268k-face PLY 0.98x).
+PRELOAD_MIN_BYTES = 10_000_000
+
+
+def _large_input(args):
+    """Whether any mesh file to draw has at least PRELOAD_MIN_BYTES."""
+    for path in getattr(args, "meshes", None) or ():
+        try:
+            if os.path.getsize(path) >= PRELOAD_MIN_BYTES:
+                return True
+        except OSError:  # reported when it is read
+            pass
+    return False
+
+
+def _import_numba_meanwhile(preload=False):
     """Import numba (and set up its runtime, :func:`lines3d._jit.prepare`) in a background thread while
-    this one reads the mesh and its cached fields.
+    this one reads the mesh and its cached fields; with ``preload``, then load the cached kernels too.
 
     The import takes about 0.3 s of Python byte code; reading the file and the cache entries (file
     reads, hashing, CRCs) mostly runs without the GIL, so the two overlap. The first compiled kernel
@@ -436,6 +454,10 @@ def _import_numba_meanwhile():
     def target():
         try:
             prepare()
+            if preload:
+                from ._ahead import preload as load_kernels
+
+                load_kernels()
         except Exception:  # pragma: no cover - the main thread's own import reports it
             pass
 
@@ -481,7 +503,7 @@ def main(argv=None):
 
         keep_freed_memory()
         avoid_huge_pages()
-        _import_numba_meanwhile()
+        _import_numba_meanwhile(preload=_large_input(args))
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             if not os.environ.get("LINES3D_DEBUG"):
                 warnings.simplefilter("ignore")  # numerical warnings are not the user's business

@@ -154,8 +154,11 @@ def _fork_slab(U, G, slab, i):
     except OSError:
         buf.close()
         return None
+    from ._jit import LOADING
+
     try:
-        with warnings.catch_warnings():
+        # LOADING: no other thread is loading a kernel (and holding numba's locks) when the child starts
+        with warnings.catch_warnings(), LOADING:
             # Python 3.12+ warns that a child of a multi-threaded process may deadlock: numba's idle
             # pool threads are not inherited, and the child only runs numpy and libigl, then _exit()s.
             warnings.filterwarnings("ignore", message=".*fork.*", category=DeprecationWarning)

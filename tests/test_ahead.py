@@ -215,3 +215,71 @@ def test_a_helper_whose_parent_died_removes_the_claims_folder_and_ends(tmp_path)
     while os.path.exists(folder):  # the helper notices before its next job
         assert time.monotonic() < deadline, "the orphaned helper left its claims folder"
         time.sleep(0.1)
+
+
+_WARM = r"""
+import sys
+from lines3d import _ahead
+for key in _ahead.read_jobs(sys.argv[1])[:2]:
+    dispatcher, args = _ahead.parse_job(key)
+    dispatcher.compile(args)
+"""
+
+_PRELOAD = r"""
+import json, sys, threading, time
+from numba.core import event
+from lines3d import _ahead, _jit
+jobs_file = sys.argv[1]
+compiles = []
+
+class Compiles(event.Listener):
+    def on_start(self, ev):
+        compiles.append(ev)
+
+    def on_end(self, ev):
+        pass
+
+event.register("numba:compile", Compiles())
+parsed = [_ahead.parse_job(k) for k in _ahead.read_jobs(jobs_file)]
+_jit.LOADING.acquire()  # as lines3d.libigl_fit does around its fork: the preload must wait
+thread = threading.Thread(target=_ahead.preload, args=(jobs_file,))
+thread.start()
+time.sleep(0.5)
+while_held = sum(len(d.overloads) for d, _ in parsed)
+_jit.LOADING.release()
+thread.join(120)
+print(json.dumps({"while_held": while_held, "loaded": [tuple(a) in d.overloads for d, a in parsed],
+                  "compiles": len(compiles), "helper": _ahead._helper is not None,
+                  "loading_only_left": getattr(_jit.loading_only, "active", False), "alive": thread.is_alive()}))
+"""
+
+
+def test_preload_loads_the_cached_jobs_compiles_none_and_waits_for_the_fork_lock(tmp_path):
+    jobs = [k for k in _ahead.read_jobs() if k.split("\t")[0] in (
+        "lines3d.meshkernels:_edge_lengths", "lines3d.meshkernels:_unit_rows", "lines3d.meshkernels:_dihedral")]
+    jobs_file = tmp_path / "jobs.txt"
+    jobs_file.write_text("\n".join(jobs) + "\n")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba"), "LINES3D_COMPILE_AHEAD": "0"}
+    for script in (_WARM, _PRELOAD):  # the first two jobs into the empty cache, then a fresh process
+        r = subprocess.run([sys.executable, "-c", script, str(jobs_file)], capture_output=True, text=True, env=env,
+                           timeout=600)
+        assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["while_held"] == 0  # nothing loaded while the lock was taken
+    assert out["loaded"] == [True, True, False]  # the cached two; the third is left to the drawing
+    assert out["compiles"] == 0 and not out["helper"]  # a miss neither compiles nor starts the helper
+    assert not out["loading_only_left"] and not out["alive"]
+
+
+def test_the_command_preloads_kernels_for_large_input_files_only(tmp_path):
+    from lines3d import cli
+
+    big, small = tmp_path / "big.ply", tmp_path / "small.ply"
+    with open(big, "wb") as f:
+        f.truncate(cli.PRELOAD_MIN_BYTES)  # sparse: only its size matters
+    small.write_bytes(b"ply\n")
+    parse = cli.build_parser().parse_args
+    assert cli._large_input(parse(["draw", str(small), str(big), "-o", str(tmp_path)]))
+    assert not cli._large_input(parse(["draw", str(small), "-o", str(tmp_path / "a.svg")]))
+    assert not cli._large_input(parse(["draw", str(tmp_path / "missing.ply"), "-o", str(tmp_path / "a.svg")]))
+    assert not cli._large_input(parse(["draw", "--example", "vase", "-o", str(tmp_path / "a.svg")]))

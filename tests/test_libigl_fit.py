@@ -154,3 +154,21 @@ def test_interrupted_fit_leaves_no_child(fit_input, monkeypatch):
     for pid in started:
         with pytest.raises(ChildProcessError):
             os.waitpid(pid, os.WNOHANG)  # already reaped
+
+
+def test_the_fit_forks_only_while_no_thread_is_loading_a_kernel(fit_input, monkeypatch):
+    """A child forked while another thread held numba's locks (lines3d._ahead.preload) would deadlock on
+    its first kernel; the fork happens under _jit.LOADING, which that thread takes for each load."""
+    from lines3d import _jit
+
+    U, G = fit_input
+    held = []
+
+    def fork():
+        held.append(_jit.LOADING.locked())
+        raise OSError("no fork in this test")  # the slab is then fitted in this process
+
+    monkeypatch.setattr(libigl_fit.os, "fork", fork)
+    got = libigl_fit.principal_curvature(U, G, parts=2)
+    assert held == [True] and not _jit.LOADING.locked()
+    assert_same(got, serial(U, G))
