@@ -132,6 +132,7 @@ def principal_curvature(V, F, N):
         Unit principal directions, orthogonal to ``N``, with ``e1 x e2 = N``.
     """
     V, F, N = _check_mesh(V, F, N)
+    _import_meanwhile("igl")  # 0.1-0.3 s of Python (it imports scipy.sparse), beside the nogil input kernels
     U, G, M, idx, size, winding, degenerate = _libigl_input(V, F, N, with_winding=True)
     n = len(V)
     T = np.zeros((n, 6))  # ambient tensors in the turned, unit-size frame of U
@@ -149,6 +150,23 @@ def principal_curvature(V, F, N):
         T = _fill_from_neighbours(F, T, valid)
     k1, k2, e1, e2 = _principal_frame(T, N @ _TURN.T)
     return k1 / size, k2 / size, e1 @ _TURN, e2 @ _TURN
+
+
+def _import_meanwhile(name):
+    """Start importing module ``name`` in a background thread, unless it is imported already. The
+    caller's own ``import`` later waits for that one (the module's import lock) or raises its error."""
+    import sys
+
+    if name in sys.modules:
+        return
+
+    def target():
+        try:
+            __import__(name)
+        except BaseException:  # the caller's own import reports it
+            pass
+
+    threading.Thread(target=target, name=f"lines3d-import-{name}", daemon=True).start()
 
 
 def libigl_input(V, F, N):
