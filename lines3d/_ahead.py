@@ -222,6 +222,10 @@ def preload(jobs_file=JOBS_FILE):
                     pass
     finally:
         _jit.loading_only.active = False
+    try:
+        import svgwrite  # noqa: F401 - the SVG writer's import, 0.05 s at the end of the drawing
+    except ImportError:  # pragma: no cover - a dependency
+        pass
 
 
 def _serve(folder, parent, jobs_file):
@@ -311,6 +315,8 @@ def _record_main():
         for name, (V, F) in (("vase", examples.vase(400)), ("torus", examples.torus(nu=400, nv=160))):
             big.append(os.path.join(folder, name + ".ply"))
             trimesh.Trimesh(V, F, process=False).export(big[-1])
+        noisy = os.path.join(folder, "noisy.ply")
+        trimesh.Trimesh(*noisy_torus(), process=False).export(noisy)
         every = ",".join(kinds())
         out = os.path.join(folder, "out.svg")
         argvs = [["draw", "--example", "vase", "-o", out, "--no-cache"]]  # the README's first drawing
@@ -319,6 +325,9 @@ def _record_main():
                   for name in ("vase", "bolt")]
         argvs += [["draw", path, "-o", out, "--no-cache", "--lines", every, "--hidden"] for path in big]
         argvs += [["draw", path, "-o", out, "--no-cache"] for path in big]
+        argvs += [["draw", noisy, "-o", out, "--no-cache", "--lines", SCAN_LINES]]
+        cached = ["draw", noisy, "-o", out, "--cache-dir", os.path.join(folder, "cache"), "--lines", SCAN_LINES]
+        argvs += [cached, cached]  # the second reads the fields back from the disk cache: read-only arrays
         jobs = [k for k in record(argvs) if _round_trips(k)]
     finally:
         shutil.rmtree(folder, ignore_errors=True)
@@ -326,6 +335,26 @@ def _record_main():
         f.write("# numba jobs for the first compile (lines3d._ahead); rewrite: python -m lines3d._ahead --record\n")
         f.writelines(k + "\n" for k in jobs)
     print(f"{len(jobs)} jobs written to {JOBS_FILE}")
+
+
+#: The six classes the benchmarks draw on scans.
+SCAN_LINES = "contours,suggestive_contours,ridges,valleys,apparent_ridges,boundaries"
+
+
+def noisy_torus():
+    """(V, F): a 128k-face torus with radial noise of 0.3 edge lengths, for the recording. Like a scan,
+    it has lines of thousands of points (the parallel builds of the per-view kernels) and normals
+    that turn sharply between neighbours (the 2-ring check of libigl's input)."""
+    import numpy as np
+
+    from . import examples
+
+    V, F = examples.torus(nu=400, nv=160)
+    centre = V * [1.0, 1.0, 0.0]
+    centre /= np.linalg.norm(centre, axis=1, keepdims=True)  # the tube's circle, R = 1
+    normal = (V - centre) / np.linalg.norm(V - centre, axis=1, keepdims=True)
+    h = 2 * np.pi * 0.4 / 160  # the edge length around the tube
+    return V + normal * np.random.default_rng(0).normal(0.0, 0.3 * h, (len(V), 1)), F
 
 
 def _round_trips(key):

@@ -31,18 +31,27 @@ def test_every_job_names_a_kernel_and_its_argument_types():
 
 _RECORD = r"""
 import json, sys
+import trimesh
 from lines3d import _ahead, drawing
-out = sys.argv[1]
+out, noisy, cache = sys.argv[1], sys.argv[2], sys.argv[3]
+trimesh.Trimesh(*_ahead.noisy_torus(), process=False).export(noisy)
 every = ",".join(drawing.kinds())
+scan = ["draw", noisy, "-o", out, "--lines", _ahead.SCAN_LINES]
 print(json.dumps(_ahead.record([["draw", "--example", "vase", "-o", out, "--no-cache"],
-                                ["draw", "--example", "bolt", "-o", out, "--no-cache", "--lines", every, "--hidden"]])))
+                                ["draw", "--example", "bolt", "-o", out, "--no-cache", "--lines", every, "--hidden"],
+                                scan + ["--no-cache"], scan + ["--cache-dir", cache], scan + ["--cache-dir", cache]])))
 """
 
 
-def test_the_jobs_cover_the_readme_drawing_and_every_kind(tmp_path):
-    """A drawing calls no kernel with types missing from kernel_jobs.txt (else: python -m lines3d._ahead --record)."""
-    r = subprocess.run([sys.executable, "-c", _RECORD, str(tmp_path / "out.svg")], capture_output=True, text=True,
-                       timeout=600)
+def test_the_jobs_cover_the_readme_drawing_every_kind_and_a_scan_like_mesh(tmp_path):
+    """A drawing calls no kernel with types missing from kernel_jobs.txt (else: python -m lines3d._ahead --record).
+
+    The noisy torus stands for a large scan: its lines need the parallel builds of the per-view kernels,
+    which the 1M-face scan's drawing called while the file lacked them (so the helper never compiled
+    them, and the preload never loaded them); drawn again from the disk cache, some arrays are read-only,
+    another type."""
+    r = subprocess.run([sys.executable, "-c", _RECORD, str(tmp_path / "out.svg"), str(tmp_path / "noisy.ply"),
+                        str(tmp_path / "cache")], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     called = json.loads(r.stdout.strip().splitlines()[-1])
     assert len(called) > 40
