@@ -421,26 +421,37 @@ def _verbose():
 
 
 #: From this input file size on, the lines3d command's background thread also loads the kernels
-#: (lines3d._ahead.preload): about 0.4 s of loads hide beside the reading and repair of a 1M-face mesh,
-#: which run mostly without the GIL. Beside a small mesh's Python they compete for the GIL instead
-#: (the README's drawing took 1.29 -> 1.48 s, a 100k-face OBJ 1.06x, the 268k-face PLY 0.98x).
+#: (lines3d._ahead.preload) when the file is not in the disk cache: about 0.4 s of loads hide beside the
+#: parsing and repair of a 1M-face mesh, which run mostly without the GIL. Beside a small mesh's Python,
+#: or a cached drawing's, they compete for the GIL instead (the README's drawing took 1.29 -> 1.48 s, a
+#: 100k-face OBJ 1.06x, the 268k-face PLY 0.98x, a cached 1M drawing 1.12x).
 PRELOAD_MIN_BYTES = 10_000_000
 
 
-def _large_input(args):
-    """Whether any mesh file to draw has at least PRELOAD_MIN_BYTES."""
+def _preload_wanted(args):
+    """A function telling whether to preload the kernels: some mesh file to draw has at least
+    PRELOAD_MIN_BYTES and is not in the disk cache (it hashes the files: run it beside the drawing)."""
+    large = []
     for path in getattr(args, "meshes", None) or ():
         try:
             if os.path.getsize(path) >= PRELOAD_MIN_BYTES:
-                return True
+                large.append(path)
         except OSError:  # reported when it is read
             pass
-    return False
+    cache = False if getattr(args, "no_cache", False) else (getattr(args, "cache_dir", None) or True)
+
+    def wanted():
+        from .mesh import _in_disk_cache
+
+        return any(not _in_disk_cache(path, cache) for path in large)
+
+    return wanted if large else None
 
 
-def _import_numba_meanwhile(preload=False):
+def _import_numba_meanwhile(preload=None):
     """Import numba (and set up its runtime, :func:`lines3d._jit.prepare`) in a background thread while
-    this one reads the mesh and its cached fields; with ``preload``, then load the cached kernels too.
+    this one reads the mesh and its cached fields; then, if ``preload()`` says so, load the cached
+    kernels too (:func:`_preload_wanted`).
 
     The import takes about 0.3 s of Python byte code; reading the file and the cache entries (file
     reads, hashing, CRCs) mostly runs without the GIL, so the two overlap. The first compiled kernel
@@ -454,7 +465,7 @@ def _import_numba_meanwhile(preload=False):
     def target():
         try:
             prepare()
-            if preload:
+            if preload is not None and preload():
                 from ._ahead import preload as load_kernels
 
                 load_kernels()
@@ -503,7 +514,7 @@ def main(argv=None):
 
         keep_freed_memory()
         avoid_huge_pages()
-        _import_numba_meanwhile(preload=_large_input(args))
+        _import_numba_meanwhile(preload=_preload_wanted(args))
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             if not os.environ.get("LINES3D_DEBUG"):
                 warnings.simplefilter("ignore")  # numerical warnings are not the user's business

@@ -1028,6 +1028,19 @@ def load(path, cache=None) -> Mesh:
     return cleaned
 
 
+def _in_disk_cache(path, cache) -> bool:
+    """Whether ``cache`` (as :func:`load`'s) holds the parsed mesh of the file at ``path``: the entry
+    :func:`load` would read instead of parsing (its existence only, not its content)."""
+    from . import diskcache
+
+    store = diskcache.resolve(cache)
+    if store is None:
+        return False
+    ext = os.path.splitext(os.fspath(path))[1].lower().lstrip(".")
+    key = store.key("file", _file_digest(path), format=ext, readers=_reader_versions())
+    return os.path.exists(store.path(key))
+
+
 def _unreadable(path, exc=None):
     """The MeshFileError of a mesh file that cannot be read (``exc``: the OSError) or is empty."""
     if exc is None:

@@ -280,15 +280,24 @@ def test_preload_loads_the_cached_jobs_compiles_none_and_waits_for_the_fork_lock
     assert not out["loading_only_left"] and not out["alive"]
 
 
-def test_the_command_preloads_kernels_for_large_input_files_only(tmp_path):
-    from lines3d import cli
+def test_the_command_preloads_kernels_for_large_files_not_in_the_disk_cache(tmp_path, monkeypatch):
+    import trimesh
 
-    big, small = tmp_path / "big.ply", tmp_path / "small.ply"
-    with open(big, "wb") as f:
-        f.truncate(cli.PRELOAD_MIN_BYTES)  # sparse: only its size matters
+    import lines3d
+    from lines3d import cli, diskcache, examples
+
+    small, vase = tmp_path / "small.ply", tmp_path / "vase.ply"
     small.write_bytes(b"ply\n")
+    trimesh.Trimesh(*examples.vase(), process=False).export(vase)
+    monkeypatch.setattr(cli, "PRELOAD_MIN_BYTES", os.path.getsize(vase))  # the vase counts as large
+    out, cache = str(tmp_path / "a.svg"), str(tmp_path / "cache")
     parse = cli.build_parser().parse_args
-    assert cli._large_input(parse(["draw", str(small), str(big), "-o", str(tmp_path)]))
-    assert not cli._large_input(parse(["draw", str(small), "-o", str(tmp_path / "a.svg")]))
-    assert not cli._large_input(parse(["draw", str(tmp_path / "missing.ply"), "-o", str(tmp_path / "a.svg")]))
-    assert not cli._large_input(parse(["draw", "--example", "vase", "-o", str(tmp_path / "a.svg")]))
+    assert cli._preload_wanted(parse(["draw", str(small), str(vase), "-o", str(tmp_path), "--no-cache"]))()
+    assert cli._preload_wanted(parse(["draw", str(vase), "-o", out, "--cache-dir", cache]))()
+    assert cli._preload_wanted(parse(["draw", str(small), "-o", out])) is None
+    assert cli._preload_wanted(parse(["draw", str(tmp_path / "missing.ply"), "-o", out])) is None
+    assert cli._preload_wanted(parse(["draw", "--example", "vase", "-o", out])) is None
+    lines3d.load(vase, cache=cache)  # stores the parsed file: a drawing now reads it back, no preload
+    diskcache.flush()
+    assert not cli._preload_wanted(parse(["draw", str(vase), "-o", out, "--cache-dir", cache]))()
+    assert cli._preload_wanted(parse(["draw", str(vase), "-o", out, "--no-cache"]))()
