@@ -16,6 +16,9 @@ helper fails or dies in, is compiled here as before. kernel_jobs.txt is recorded
 (``python -m lines3d._ahead --record``); tests/test_ahead.py fails when a drawing calls a kernel with
 types it does not list.
 
+The same list serves later runs: :func:`preload` loads its jobs from numba's cache in a background
+thread (the lines3d command does so while it reads and repairs a large mesh), compiling none.
+
 The helper exits when every job is claimed, when :func:`stop` is called (at exit) and when its
 parent is gone, and removes the claims folder (a job claimed after that is compiled by its
 claimant). It runs on POSIX only; ``LINES3D_COMPILE_AHEAD=0`` turns it off, and with
@@ -222,10 +225,11 @@ def preload(jobs_file=JOBS_FILE):
                     pass
     finally:
         _jit.loading_only.active = False
-    try:
-        import svgwrite  # noqa: F401 - the SVG writer's import, 0.05 s at the end of the drawing
-    except ImportError:  # pragma: no cover - a dependency
-        pass
+    with _jit.LOADING:  # an import holds its module's lock too
+        try:
+            import svgwrite  # noqa: F401 - the SVG writer's import, 0.05 s at the end of the drawing
+        except ImportError:  # pragma: no cover - a dependency
+            pass
 
 
 def _serve(folder, parent, jobs_file):

@@ -115,8 +115,9 @@ _announced = False
 #: Set in a thread that only loads cached kernels (lines3d._ahead.preload): a miss raises NotCached there
 #: instead of compiling.
 loading_only = threading.local()
-#: Held by that thread while it loads a kernel (it takes numba's and this module's locks meanwhile);
-#: lines3d.libigl_fit forks under it, so that no child starts with one of those locks taken.
+#: Held by that thread while it loads a kernel or imports a module (it takes numba's, this module's or
+#: the import system's locks meanwhile); lines3d.libigl_fit forks under it, so that no child starts
+#: with one of those locks taken.
 LOADING = threading.Lock()
 
 
