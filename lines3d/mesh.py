@@ -1036,9 +1036,22 @@ def _in_disk_cache(path, cache) -> bool:
     store = diskcache.resolve(cache)
     if store is None:
         return False
-    ext = os.path.splitext(os.fspath(path))[1].lower().lstrip(".")
-    key = store.key("file", _file_digest(path), format=ext, readers=_reader_versions())
+    path = os.fspath(path)
+    known = _DIGESTS.get(path)  # hashed by load() already, as a drawing's main thread does first
+    digest = known[1] if known is not None and known[0] == _identity(path) else _file_digest(path)
+    ext = os.path.splitext(path)[1].lower().lstrip(".")
+    key = store.key("file", digest, format=ext, readers=_reader_versions())
     return os.path.exists(store.path(key))
+
+
+#: path -> (its _identity, digest) of the files _file_digest hashed: for _in_disk_cache's guess only
+#: (load() always hashes the bytes it reads)
+_DIGESTS = {}
+
+
+def _identity(path):
+    st = os.stat(path)
+    return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns
 
 
 def _unreadable(path, exc=None):
@@ -1068,10 +1081,13 @@ def _file_digest(path):
 
     try:
         with open(path, "rb") as fh:
-            if os.fstat(fh.fileno()).st_size == 0:
+            st = os.fstat(fh.fileno())
+            if st.st_size == 0:
                 raise _unreadable(path)
             with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
-                return hashlib.blake2b(mm, digest_size=20).hexdigest()
+                digest = hashlib.blake2b(mm, digest_size=20).hexdigest()
+            _DIGESTS[path] = ((st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns), digest)
+            return digest
     except OSError as exc:
         raise _unreadable(path, exc) from None
 

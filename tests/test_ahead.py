@@ -301,3 +301,22 @@ def test_the_command_preloads_kernels_for_large_files_not_in_the_disk_cache(tmp_
     diskcache.flush()
     assert not cli._preload_wanted(parse(["draw", str(vase), "-o", out, "--cache-dir", cache]))()
     assert cli._preload_wanted(parse(["draw", str(vase), "-o", out, "--no-cache"]))()
+
+
+def test_the_preload_check_reuses_the_digest_load_computed_unless_the_file_changed(tmp_path, monkeypatch):
+    import trimesh
+
+    import lines3d
+    from lines3d import examples, mesh
+
+    path = tmp_path / "vase.ply"
+    trimesh.Trimesh(*examples.vase(), process=False).export(path)
+    cache = str(tmp_path / "cache")
+    lines3d.load(path, cache=cache)
+    hashed = []
+    monkeypatch.setattr(mesh, "_file_digest", lambda p: hashed.append(p) or "0" * 40)
+    mesh._in_disk_cache(str(path), cache)
+    assert hashed == []  # load() hashed it: no second pass over the file
+    os.utime(path, ns=(0, 0))  # another file now, as far as anyone can tell
+    mesh._in_disk_cache(str(path), cache)
+    assert hashed == [str(path)]
