@@ -274,11 +274,16 @@ def _outputs(args, to_dir):
     return [(p, p, os.path.join(args.output, name + ext)) for p, name in zip(args.meshes, picked)]
 
 
+def _cache_option(args):
+    """``load``'s ``cache=`` for the draw command's --no-cache and --cache-dir."""
+    return False if args.no_cache else (args.cache_dir or True)
+
+
 def _draw_one(args, label, path, output, progress):
     import lines3d
 
     progress.stage(f"{os.path.basename(label)}: loading")
-    cache = False if args.no_cache else (args.cache_dir or True)
+    cache = _cache_option(args)
     mesh = lines3d.examples.mesh(label) if path is None else lines3d.load(path, cache=cache)
     cam = _camera(args, mesh)
     options = {name: getattr(args, name) for name in _option_names()}
@@ -432,13 +437,13 @@ def _preload_wanted(args):
     """A function telling whether to preload the kernels: some mesh file to draw has at least
     PRELOAD_MIN_BYTES and is not in the disk cache (it hashes the files: run it beside the drawing)."""
     large = []
-    for path in getattr(args, "meshes", None) or ():
+    for path in args.meshes:
         try:
             if os.path.getsize(path) >= PRELOAD_MIN_BYTES:
                 large.append(path)
         except OSError:  # reported when it is read
             pass
-    cache = False if getattr(args, "no_cache", False) else (getattr(args, "cache_dir", None) or True)
+    cache = _cache_option(args)
 
     def wanted():
         from .mesh import _in_disk_cache

@@ -1038,7 +1038,7 @@ def _in_disk_cache(path, cache) -> bool:
         return False
     path = os.fspath(path)
     known = _DIGESTS.get(path)  # hashed by load() already, as a drawing's main thread does first
-    digest = known[1] if known is not None and known[0] == _identity(path) else _file_digest(path)
+    digest = known[1] if known is not None and known[0] == _identity(os.stat(path)) else _file_digest(path)
     ext = os.path.splitext(path)[1].lower().lstrip(".")
     key = store.key("file", digest, format=ext, readers=_reader_versions())
     return os.path.exists(store.path(key))
@@ -1049,8 +1049,8 @@ def _in_disk_cache(path, cache) -> bool:
 _DIGESTS = {}
 
 
-def _identity(path):
-    st = os.stat(path)
+def _identity(st):
+    """What tells a file's versions apart, from its stat result: the file and its size and mtime."""
     return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns
 
 
@@ -1086,7 +1086,7 @@ def _file_digest(path):
                 raise _unreadable(path)
             with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
                 digest = hashlib.blake2b(mm, digest_size=20).hexdigest()
-            _DIGESTS[path] = ((st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns), digest)
+            _DIGESTS[path] = (_identity(st), digest)
             return digest
     except OSError as exc:
         raise _unreadable(path, exc) from None
