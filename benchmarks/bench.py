@@ -6,7 +6,7 @@
     python benchmarks/bench.py precompute     # mesh.curvature() against libigl's principal_curvature alone
     python benchmarks/bench.py cli            # `lines3d draw` on the 1M mesh, fresh process each run
     python benchmarks/bench.py memory         # peak RSS of that CLI run
-    python benchmarks/bench.py scaling        # per-view median at 100k/268k/1M/4M faces, log-log slope
+    python benchmarks/bench.py scaling        # per-view median at 100k/268k/1M/2M/4M faces, log-log slope
     python benchmarks/bench.py import         # `import lines3d` in a fresh interpreter
     python benchmarks/bench.py all --quick    # smoke version: smaller meshes, fewer repeats (~2 min)
 
@@ -15,9 +15,10 @@ memory and JIT warm-up are clean. Each subcommand prints Markdown tables; ``all`
 against the targets of the issue. ``--json FILE`` also writes the raw numbers.
 
 The meshes are read from ``../shared/meshes`` relative to the repository root (or ``$LINES3D_MESHES``);
-when that folder is absent the script says so and exits 0. The 4M-face mesh is made on the fly by one
-midpoint subdivision of igea_loop1_1M (``trimesh.remesh.subdivide``) and cached as a binary PLY in
-``$LINES3D_BENCH_CACHE`` (default ``/tmp/lines3d-bench``); ``--no-4m`` skips it.
+when that folder is absent the script says so and exits 0. Two larger meshes are made on the fly from
+igea_loop1_1M and cached as binary PLYs in ``$LINES3D_BENCH_CACHE`` (default ``/tmp/lines3d-bench``): 4M
+faces by one midpoint subdivision (``trimesh.remesh.subdivide``; ``--no-4m`` skips it) and 2M by splitting
+the shared edge of each pair in a maximal matching of the faces (:func:`bisect_matched_edges`).
 
 This script only measures: it never changes the library, and it can be re-run at any time.
 """
@@ -45,11 +46,12 @@ CREASE_ANGLE, SMOOTHING = 45.0, 2.0  # lines3d.DEFAULTS; checked against the lib
 WIDTH, HEIGHT = 800, 600
 BREAKDOWN_DIRECTION = (0.45, 0.35, 1.0)  # the CLI's default direction
 
-# name -> (file, faces); "igea_4M" is generated
+# name -> file; "igea_2M" and "igea_4M" are generated (DERIVED)
 MESH_FILES = {
     "nefertiti_100k": "nefertiti.obj",
     "igea_268k": "igea.ply",
     "igea_1M": "igea_loop1_1M.ply",
+    "igea_2M": None,
     "igea_4M": None,
     # small ones for --quick
     "spot_6k": "spot.obj",
@@ -110,10 +112,67 @@ def directions(n):
     return out[:n]
 
 
+#: The meshes made on the fly from a shared one: name -> (source, how, cached file in CACHE).
+#: "midpoint": trimesh's midpoint subdivision (4x the faces); "bisect": :func:`bisect_matched_edges` (1.9x).
+DERIVED = {
+    "igea_2M": ("igea_1M", "bisect", "igea_bisect_2M.ply"),
+    "igea_4M": ("igea_1M", "midpoint", "igea_subdiv_4M.ply"),
+}
+
+
 def mesh_path(name):
-    if name == "igea_4M":
-        return CACHE / "igea_subdiv_4M.ply"
+    if name in DERIVED:
+        return CACHE / DERIVED[name][2]
     return MESHES / MESH_FILES[name]
+
+
+def bisect_matched_edges(V, F, seed=0, rounds=16):
+    """A conforming 1-to-2 refinement (V', F'): the faces are paired along shared edges (a maximal
+    matching, found in rounds of local priority minima), and each pair's shared edge is split at its
+    midpoint, so that the pair becomes four faces. Unpaired faces stay. The surface does not move (each
+    midpoint lies on its edge) and every face keeps its winding; the face count grows about 1.9x."""
+    import numpy as np
+
+    V, F = np.asarray(V, np.float64), np.asarray(F, np.int64)
+    m = len(F)
+    nxt = np.roll(F, -1, axis=1)  # half-edge 3 f + i runs F[f, i] -> F[f, i + 1]
+    key = (np.minimum(F, nxt) * (len(V) + 1) + np.maximum(F, nxt)).reshape(-1)
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    # keys that occur exactly twice: the two half-edges of a manifold edge
+    pair = np.flatnonzero((ks[1:] == ks[:-1]) & np.r_[True, ks[1:-1] != ks[:-2]] & np.r_[ks[2:] != ks[1:-1], True])
+    h1, h2 = order[pair], order[pair + 1]
+    ok = h1 // 3 != h2 // 3
+    h1, h2 = h1[ok], h2[ok]
+    f1, f2 = h1 // 3, h2 // 3
+    prio = np.random.default_rng(seed).permutation(len(h1))
+    free, take = np.ones(m, bool), np.zeros(len(h1), bool)
+    for _ in range(rounds):
+        cand = np.flatnonzero(free[f1] & free[f2])
+        if not len(cand):
+            break
+        best = np.full(m, len(h1))
+        np.minimum.at(best, f1[cand], prio[cand])
+        np.minimum.at(best, f2[cand], prio[cand])
+        win = cand[(best[f1[cand]] == prio[cand]) & (best[f2[cand]] == prio[cand])]
+        take[win] = True
+        free[f1[win]] = free[f2[win]] = False
+    h1, h2 = h1[take], h2[take]
+    p, q = F.reshape(-1)[h1], nxt.reshape(-1)[h1]
+    mid = len(V) + np.arange(len(h1))
+    Vn = np.vstack([V, 0.5 * (V[p] + V[q])])
+    out, parent = [F[free]], [np.flatnonzero(free)]
+    for h in (h1, h2):
+        f, i = h // 3, h % 3
+        p, q, r = F[f, i], F[f, (i + 1) % 3], F[f, (i + 2) % 3]  # the split edge runs p -> q
+        out += [np.stack([p, mid, r], 1), np.stack([mid, q, r], 1)]
+        parent += [f, f]
+    Fn = np.vstack(out)[np.argsort(np.concatenate(parent), kind="stable")]  # children where their parent was
+    # each midpoint numbered right after the lower of its edge's ends: the source's memory locality is kept
+    rank = np.argsort(np.concatenate([2 * np.arange(len(V)), 2 * np.minimum(p, q) + 1]), kind="stable")
+    new = np.empty(len(Vn), np.int64)
+    new[rank] = np.arange(len(Vn))
+    return Vn[rank], new[Fn]
 
 
 def user_env():
@@ -389,14 +448,15 @@ def child_libigl_call(spec):
     return {"igl_s": time.perf_counter() - t}
 
 
-def child_make_4m(spec):
+def child_make_derived(spec):
     import numpy as np
     import trimesh
 
     import lines3d
 
     src = lines3d.load(spec["src"])
-    V, F = trimesh.remesh.subdivide(np.asarray(src.vertices), np.asarray(src.faces))
+    V, F = np.asarray(src.vertices), np.asarray(src.faces)
+    V, F = trimesh.remesh.subdivide(V, F) if spec["how"] == "midpoint" else bisect_matched_edges(V, F)
     dst = Path(spec["dst"])
     dst.parent.mkdir(parents=True, exist_ok=True)
     tmp = dst.with_suffix(".tmp.ply")
@@ -412,7 +472,7 @@ def child_main(spec):
         lines3d.keep_freed_memory()  # as the lines3d command does
         lines3d.avoid_huge_pages()
     task = spec["task"]
-    fn = {"perview": child_perview, "precompute": child_precompute, "make4m": child_make_4m,
+    fn = {"perview": child_perview, "precompute": child_precompute, "derive": child_make_derived,
           "libigl_call": child_libigl_call}[task]
     res = fn(spec)
     print("RESULT " + json.dumps(res), flush=True)
@@ -433,7 +493,7 @@ class Bench:
         if name in cache and (cache[name] is None or not breakdown or "breakdown" in cache[name]):
             return cache[name]
         path = mesh_path(name)
-        if name == "igea_4M" and not self.ensure_4m():
+        if name in DERIVED and not self.ensure_derived(name):
             cache[name] = None
             return None
         if not path.exists():
@@ -443,7 +503,7 @@ class Bench:
         big = name == "igea_4M"
         spec = {"task": "perview", "name": name, "path": str(path),
                 "views": min(self.nviews, 3) if big else self.nviews,
-                "breakdown": breakdown, "breakdown_repeats": 1 if self.q else 3, "igl": not big}
+                "breakdown": breakdown, "breakdown_repeats": 1 if self.q else 3, "igl": name not in DERIVED}
         print(f"  [per-view child: {name}, {spec['views']} views{', breakdown' if breakdown else ''}]",
               file=sys.stderr, flush=True)
         cache[name] = run_child(self.args, spec)
@@ -646,22 +706,23 @@ class Bench:
               "CLI figures come from os.wait4() on the `lines3d` process itself (its own ru_maxrss).")
 
     # --------------------------------------------------------------------------------------- scaling
-    def ensure_4m(self):
-        if self.args.no_4m:
+    def ensure_derived(self, name):
+        if name == "igea_4M" and self.args.no_4m:
             return False
-        dst = mesh_path("igea_4M")
-        src = mesh_path("igea_1M")
+        source, how, _ = DERIVED[name]
+        dst, src = mesh_path(name), mesh_path(source)
         if not src.exists():
             return False
         if dst.exists() and dst.stat().st_mtime >= src.stat().st_mtime:
             return True
-        print(f"  [making the 4M mesh: midpoint subdivision of {src.name} -> {dst}]", file=sys.stderr, flush=True)
-        r = run_child(self.args, {"task": "make4m", "src": str(src), "dst": str(dst)})
+        what = "midpoint subdivision" if how == "midpoint" else "edge bisection of matched face pairs"
+        print(f"  [making {name}: {what} of {src.name} -> {dst}]", file=sys.stderr, flush=True)
+        r = run_child(self.args, {"task": "derive", "how": how, "src": str(src), "dst": str(dst)})
         return bool(r) and dst.exists()
 
     def scaling(self):
         names = (["spot_6k", "armadillo_86k", "igea_268k"] if self.q
-                 else ["nefertiti_100k", "igea_268k", "igea_1M"] + ([] if self.args.no_4m else ["igea_4M"]))
+                 else ["nefertiti_100k", "igea_268k", "igea_1M", "igea_2M"] + ([] if self.args.no_4m else ["igea_4M"]))
         pts, rows = [], []
         for name in names:
             r = self.perview_child(name, breakdown=False)
