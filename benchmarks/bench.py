@@ -158,9 +158,9 @@ def bisect_matched_edges(V, F, seed=0, rounds=16):
         take[win] = True
         free[f1[win]] = free[f2[win]] = False
     h1, h2 = h1[take], h2[take]
-    p, q = F.reshape(-1)[h1], nxt.reshape(-1)[h1]
+    ends = F.reshape(-1)[h1], nxt.reshape(-1)[h1]
     mid = len(V) + np.arange(len(h1))
-    Vn = np.vstack([V, 0.5 * (V[p] + V[q])])
+    Vn = np.vstack([V, 0.5 * (V[ends[0]] + V[ends[1]])])
     out, parent = [F[free]], [np.flatnonzero(free)]
     for h in (h1, h2):
         f, i = h // 3, h % 3
@@ -169,7 +169,7 @@ def bisect_matched_edges(V, F, seed=0, rounds=16):
         parent += [f, f]
     Fn = np.vstack(out)[np.argsort(np.concatenate(parent), kind="stable")]  # children where their parent was
     # each midpoint numbered right after the lower of its edge's ends: the source's memory locality is kept
-    rank = np.argsort(np.concatenate([2 * np.arange(len(V)), 2 * np.minimum(p, q) + 1]), kind="stable")
+    rank = np.argsort(np.concatenate([2 * np.arange(len(V)), 2 * np.minimum(*ends) + 1]), kind="stable")
     new = np.empty(len(Vn), np.int64)
     new[rank] = np.arange(len(Vn))
     return Vn[rank], new[Fn]
