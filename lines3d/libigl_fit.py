@@ -12,6 +12,15 @@ Forking is used only on Linux, for meshes of at least ``MIN_VERTICES`` vertices,
 parts as numba may use threads (``NUMBA_NUM_THREADS``; 1 gives the single-process fit). A child that
 fails, dies or does not answer in time is replaced by fitting its slab here, so the result never
 depends on the children.
+
+The fit gathers each vertex's 2-ring, so it is memory-bound on a large mesh stored in a scattered
+order (vertices or faces shuffled: 11.1 s against 4.9 s for one call at 1M faces). Such an input
+(:func:`_scattered`) is fitted in a Morton order of its vertices (:func:`_local_order`), which depends
+on the positions only (coincident vertices keep their input order), and the rows are put back in the
+input's order. libigl's fit depends on the
+vertex numbering (not on the face order): renumbering a jittered torus moved its values by 7e-5 of
+the largest curvature (median over the vertices), 1.5e-2 at most. So a scattered input's result is
+libigl's on the Morton order, the same whatever the shuffle (but for coincident vertices).
 """
 from __future__ import annotations
 
@@ -31,6 +40,14 @@ MAX_PARTS = 8
 #: A child that has not answered this long after this process finished its own slab (plus 3x the time
 #: that slab took) is given up and its slab fitted here.
 CHILD_GRACE = 30.0
+#: An input is scattered when sampled windows of consecutive faces reach this many times more blocks of
+#: ``_BLOCK`` consecutive vertex ids than their vertices would fill (the shared meshes' own orders: 1.2-4.1,
+#: but 14 and 16 for two scans; shuffled: 54).
+SCATTER_LIMIT = 8.0
+#: Smaller inputs keep their order: their fit's data fits in the caches (the two scans above, 36k and
+#: 43k vertices, fitted as fast in a Morton order), and their results stay bit for bit the single call's.
+SCATTER_MIN_VERTICES = 100_000
+_BLOCK, _WINDOW, _WINDOWS = 64, 1024, 32
 
 
 def default_parts(n_vertices):
@@ -47,7 +64,8 @@ def default_parts(n_vertices):
 
 
 def principal_curvature(U, G, parts=None):
-    """``igl.principal_curvature(U, G, radius=2)``, fitted in ``parts`` processes.
+    """``igl.principal_curvature(U, G, radius=2)``, fitted in ``parts`` processes (in a Morton order of
+    the vertices when the input's order is scattered, the rows returned in the input's order).
 
     Parameters
     ----------
@@ -62,10 +80,62 @@ def principal_curvature(U, G, parts=None):
     pv1, pv2 : (k,) float  libigl's PV1, PV2
     bad : (b,) int64       vertices libigl could not fit
     """
+    k = len(U)
+    parts = default_parts(k) if parts is None else int(parts)
+    if _scattered(G, k):
+        order, G_local = _local_order(U, G)
+        d1, d2, pv1, pv2, bad = _fit(np.ascontiguousarray(U[order]), G_local, parts)
+        out = tuple(np.empty_like(a) for a in (d1, d2, pv1, pv2))
+        for dst, src in zip(out, (d1, d2, pv1, pv2)):
+            dst[order] = src
+        return out + (np.sort(order[bad]),)
+    return _fit(U, G, parts)
+
+
+def _scattered(G, k):
+    """Whether the faces G (g, 3) reach their k vertices in a scattered order (see SCATTER_LIMIT): _WINDOWS
+    windows of _WINDOW consecutive faces, spread over the mesh, against the _BLOCK-vertex blocks they touch."""
+    g = len(G)
+    if k < SCATTER_MIN_VERTICES or g < 4 * _WINDOW:
+        return False
+    start = np.linspace(0, g - _WINDOW, _WINDOWS).astype(np.int64)
+    ids = G[(start[:, None] + np.arange(_WINDOW)).reshape(-1)].reshape(_WINDOWS, -1)
+    window = np.arange(_WINDOWS)[:, None]
+    vertices = len(np.unique(window * (k + 1) + ids))
+    blocks = len(np.unique(window * (k // _BLOCK + 1) + ids // _BLOCK))
+    return blocks > SCATTER_LIMIT * vertices / _BLOCK
+
+
+def _spread_bits(x):
+    """The low 21 bits of x (uint64) moved to every third bit (bit i -> bit 3 i)."""
+    x = x & np.uint64(0x1FFFFF)
+    for shift, mask in ((32, 0x1F00000000FFFF), (16, 0x1F0000FF0000FF), (8, 0x100F00F00F00F00F),
+                        (4, 0x10C30C30C30C30C3), (2, 0x1249249249249249)):
+        x = (x | (x << np.uint64(shift))) & np.uint64(mask)
+    return x
+
+
+def _local_order(U, G):
+    """A Morton (Z-curve) order of the vertices, (k,) int64 (row i of the new order is vertex order[i]),
+    and the faces renumbered to it and sorted by their lowest corner, (g, 3) int64."""
+    from .mesh import column_box
+
+    lo, hi = column_box(U)
+    scale = (2 ** 21 - 1) / max(float((hi - lo).max()), 1e-300)
+    q = np.clip(np.nan_to_num((U - lo) * scale), 0, 2 ** 21 - 1).astype(np.uint64)
+    code = _spread_bits(q[:, 0]) | (_spread_bits(q[:, 1]) << np.uint64(1)) | (_spread_bits(q[:, 2]) << np.uint64(2))
+    order = np.argsort(code, kind="stable")
+    rank = np.empty(len(U), np.int64)
+    rank[order] = np.arange(len(U))
+    G_local = rank[G]
+    return order, np.ascontiguousarray(G_local[np.argsort(G_local.min(axis=1), kind="stable")])
+
+
+def _fit(U, G, parts):
+    """:func:`principal_curvature` in the input's own order."""
     import igl
 
     k = len(U)
-    parts = default_parts(k) if parts is None else int(parts)
     if parts <= 1 or k < 2 * parts:
         d1, d2, pv1, pv2, bad = igl.principal_curvature(U, G, radius=2)
         return d1, d2, pv1, pv2, np.asarray(bad, np.int64).reshape(-1)

@@ -172,3 +172,76 @@ def test_the_fit_forks_only_while_no_thread_is_loading_a_kernel(fit_input, monke
     got = libigl_fit.principal_curvature(U, G, parts=2)
     assert held == [True] and not _jit.LOADING.locked()
     assert_same(got, serial(U, G))
+
+
+def shuffled(U, G, seed=0):
+    """The mesh with its vertices and its faces in random orders (row i of the new U is vertex perm[i])."""
+    rng = np.random.default_rng(seed)
+    perm = rng.permutation(len(U))
+    rank = np.empty_like(perm)
+    rank[perm] = np.arange(len(U))
+    return np.ascontiguousarray(U[perm]), np.ascontiguousarray(rank[G][rng.permutation(len(G))])
+
+
+@pytest.fixture
+def small_windows(monkeypatch):
+    """_scattered on the fixture's 3.6k vertices: they fill only 56 blocks, which windows of 1024 faces
+    all reach in any order; windows of 64 faces tell the orders apart as 1024 do at 1M faces."""
+    monkeypatch.setattr(libigl_fit, "SCATTER_MIN_VERTICES", 0)
+    monkeypatch.setattr(libigl_fit, "_WINDOW", 64)
+
+
+def test_scattered_order_is_told_from_local_ones(fit_input, monkeypatch):
+    """The fixture's own order and its midpoint subdivision's (new vertices appended after the old ones)
+    are local; the same mesh shuffled is scattered; below SCATTER_MIN_VERTICES nothing is."""
+    import trimesh
+
+    U, G = fit_input
+    Us, Gs = shuffled(U, G)
+    monkeypatch.setattr(libigl_fit, "_WINDOW", 64)
+    assert not libigl_fit._scattered(Gs, len(Us))  # 3.6k vertices: below the minimum
+    monkeypatch.setattr(libigl_fit, "SCATTER_MIN_VERTICES", 0)
+    assert not libigl_fit._scattered(G, len(U))
+    V2, F2 = trimesh.remesh.subdivide(U, G)
+    assert not libigl_fit._scattered(np.asarray(F2, np.int64), len(V2))
+    assert libigl_fit._scattered(Gs, len(Us))
+
+
+@pytest.mark.parametrize("parts", [1, 2])
+def test_scattered_input_is_fitted_in_a_local_order(fit_input, monkeypatch, small_windows, parts):
+    """A shuffled input is fitted in its Morton order: libigl's single call on that order, bit for bit,
+    with the rows (and the tetrahedron's 12 bad vertices) numbered as in the input."""
+    Us, Gs = shuffled(*fit_input)
+    seen, real = [], libigl_fit._fit
+
+    def fit(U, G, parts):
+        seen.append(libigl_fit._scattered(G, len(U)))
+        return real(U, G, parts)
+
+    monkeypatch.setattr(libigl_fit, "_fit", fit)
+    got = libigl_fit.principal_curvature(Us, Gs, parts=parts)
+    assert seen == [False]  # the fit was given a local order
+    order, G_local = libigl_fit._local_order(Us, Gs)
+    d1, d2, pv1, pv2, bad = serial(np.ascontiguousarray(Us[order]), G_local)
+    rank = np.argsort(order)
+    assert_same(got, (np.asarray(d1)[rank], np.asarray(d2)[rank], np.asarray(pv1)[rank], np.asarray(pv2)[rank],
+                      np.sort(order[bad])))
+    assert len(got[4]) == 12
+
+
+def test_local_order_is_a_morton_order_of_the_positions(fit_input):
+    """The order follows the positions only (two shuffles of a mesh give the same sequence of points; the
+    tetrahedron's crease-split copies of a vertex tie, and keep their input order), and the faces are
+    renumbered to it, each keeping its winding, sorted by their lowest corner."""
+    U, G = fit_input
+    Us, Gs = shuffled(U, G, seed=1)
+    Ut, Gt = shuffled(U, G, seed=2)
+    (o1, G1), (o2, G2) = libigl_fit._local_order(Us, Gs), libigl_fit._local_order(Ut, Gt)
+    np.testing.assert_array_equal(np.sort(o1), np.arange(len(U)))
+    np.testing.assert_array_equal(Us[o1], Ut[o2])
+
+    def faces(F):  # each face from its lowest corner, so that the winding shows
+        return {tuple(np.roll(f, -int(np.argmin(f)))) for f in F.tolist()}
+
+    assert faces(G1) == faces(np.argsort(o1)[Gs]) and faces(G2) == faces(np.argsort(o2)[Gt])
+    assert (np.diff(G1.min(axis=1)) >= 0).all()
