@@ -8,6 +8,7 @@
     python benchmarks/bench.py memory         # peak RSS of that CLI run
     python benchmarks/bench.py scaling        # per-view median at 100k/268k/1M/2M/4M faces, log-log slope
     python benchmarks/bench.py import         # `import lines3d` in a fresh interpreter
+    python benchmarks/bench.py order          # the 1M mesh against a shuffled copy (not part of ``all``)
     python benchmarks/bench.py all --quick    # smoke version: smaller meshes, fewer repeats (~2 min)
 
 Every measurement that touches a mesh runs in a fresh child process (this file, ``_child`` mode), so
@@ -53,6 +54,7 @@ MESH_FILES = {
     "igea_1M": "igea_loop1_1M.ply",
     "igea_2M": None,
     "igea_4M": None,
+    "igea_1M_shuffled": None,
     # small ones for --quick
     "spot_6k": "spot.obj",
     "armadillo_86k": "armadillo.obj",
@@ -117,7 +119,9 @@ def directions(n):
 DERIVED = {
     "igea_2M": ("igea_1M", "bisect", "igea_bisect_2M.ply"),
     "igea_4M": ("igea_1M", "midpoint", "igea_subdiv_4M.ply"),
+    "igea_1M_shuffled": ("igea_1M", "shuffle", "igea_shuffled_1M.ply"),
 }
+#: "shuffle": the same mesh with its vertices and faces in random orders (fixed seed), the worst memory order.
 
 
 def mesh_path(name):
@@ -456,7 +460,14 @@ def child_make_derived(spec):
 
     src = lines3d.load(spec["src"])
     V, F = np.asarray(src.vertices), np.asarray(src.faces)
-    V, F = trimesh.remesh.subdivide(V, F) if spec["how"] == "midpoint" else bisect_matched_edges(V, F)
+    if spec["how"] == "shuffle":
+        rng = np.random.default_rng(0)
+        perm = rng.permutation(len(V))
+        rank = np.empty_like(perm)
+        rank[perm] = np.arange(len(V))
+        V, F = V[perm], rank[F][rng.permutation(len(F))]
+    else:
+        V, F = trimesh.remesh.subdivide(V, F) if spec["how"] == "midpoint" else bisect_matched_edges(V, F)
     dst = Path(spec["dst"])
     dst.parent.mkdir(parents=True, exist_ok=True)
     tmp = dst.with_suffix(".tmp.ply")
@@ -715,7 +726,8 @@ class Bench:
             return False
         if dst.exists() and dst.stat().st_mtime >= src.stat().st_mtime:
             return True
-        what = "midpoint subdivision" if how == "midpoint" else "edge bisection of matched face pairs"
+        what = {"midpoint": "midpoint subdivision", "bisect": "edge bisection of matched face pairs",
+                "shuffle": "its vertices and faces shuffled"}[how]
         print(f"  [making {name}: {what} of {src.name} -> {dst}]", file=sys.stderr, flush=True)
         r = run_child(self.args, {"task": "derive", "how": how, "src": str(src), "dst": str(dst)})
         return bool(r) and dst.exists()
@@ -750,6 +762,35 @@ class Bench:
         table("Scaling: per-view median (all six + visibility) vs mesh size",
               ["mesh", "faces", "per view ms (median)", "min ms", "views", "warm-up ms", "precompute s (1st)",
                "peak RSS GB"], rows, note)
+
+    # ----------------------------------------------------------------------------------------- order
+    def order(self):
+        """The 1M mesh against itself with its vertices and faces shuffled: cold CLI runs (alternating)
+        and per-view medians. Not part of ``all``."""
+        names = ["igea_1M", "igea_1M_shuffled"]
+        if not all(mesh_path(n).exists() or (n in DERIVED and self.ensure_derived(n)) for n in names):
+            return
+        out_dir = Path(tempfile.mkdtemp(prefix="lines3d-bench-order-"))
+        env = child_env(self.args)
+        cmds = {n: lines3d_command() + ["draw", str(mesh_path(n)), "-o", str(out_dir / "out.svg"), "--lines",
+                                        ",".join(SIX), "--no-cache"] for n in names}
+        timed_process(cmds[names[0]], env)  # fills numba's cache
+        walls = {n: [] for n in names}
+        for r in range(self.reps):
+            for n in (names if r % 2 == 0 else names[::-1]):
+                print(f"  [order: cold run {r + 1}/{self.reps}, {n}]", file=sys.stderr, flush=True)
+                walls[n].append(timed_process(cmds[n], env)[0])
+        shutil.rmtree(out_dir, ignore_errors=True)
+        rows = []
+        for n in names:
+            r = self.perview_child(n, breakdown=False) or {}
+            rows.append([n, sec(median(walls[n])), sec(min(walls[n])), len(walls[n]),
+                         sec(r.get("precompute_first_s")), ms(median(r["view_s"])) if r else "-"])
+        self.results["order"] = {"cold_s": walls}
+        table("Memory order: the 1M mesh as stored, and with its vertices and faces shuffled",
+              ["mesh", "CLI cold s (median)", "min s", "runs", "precompute s (1st)", "per view ms (median)"], rows,
+              "The shuffled copy is the same surface; every array that is gathered by vertex or face id is then "
+              "read from far apart.")
 
     # ---------------------------------------------------------------------------------------- import
     def import_time(self):
@@ -928,7 +969,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     p.add_argument("what", nargs="?", default="all",
-                   choices=["all", "perview", "precompute", "cli", "memory", "scaling", "import"])
+                   choices=["all", "perview", "precompute", "cli", "memory", "scaling", "import", "order"])
     p.add_argument("--quick", action="store_true", help="smoke run: smaller meshes, fewer repeats")
     p.add_argument("--no-4m", action="store_true", help="skip the 4M-face subdivided mesh in the scaling run")
     p.add_argument("--views", type=int, help="timed views per mesh (default 7, quick 3; the 4M mesh uses <= 3)")
@@ -951,7 +992,7 @@ def main(argv=None):
     b.calibration()
     t0 = time.perf_counter()
     steps = {"perview": [b.perview], "precompute": [b.precompute], "cli": [b.cli], "memory": [b.memory],
-             "scaling": [b.scaling], "import": [b.import_time],
+             "scaling": [b.scaling], "import": [b.import_time], "order": [b.order],
              "all": [b.import_time, b.perview, b.precompute, b.cli, b.memory, b.scaling]}[args.what]
     for step in steps:
         step()
