@@ -14,13 +14,13 @@ fails, dies or does not answer in time is replaced by fitting its slab here, so 
 depends on the children.
 
 The fit gathers each vertex's 2-ring, so it is memory-bound on a large mesh stored in a scattered
-order (vertices or faces shuffled: 11.1 s against 4.9 s for one call at 1M faces). Such an input
-(:func:`_scattered`) is fitted in a Morton order of its vertices (:func:`_local_order`), which depends
-on the positions only (coincident vertices keep their input order), and the rows are put back in the
-input's order. libigl's fit depends on the
-vertex numbering (not on the face order): renumbering a jittered torus moved its values by 7e-5 of
-the largest curvature (median over the vertices), 1.5e-2 at most. So a scattered input's result is
-libigl's on the Morton order, the same whatever the shuffle (but for coincident vertices).
+order: one call on a shuffled 1M-face mesh took 11.1 s, against 5.8 s as stored and 4.9 s in a Morton
+order. Such an input (:func:`_scattered`) is fitted in a Morton order of its vertices
+(:func:`_local_order`), which depends on the positions only (coincident vertices keep their input
+order), and the rows are put back in the input's order. libigl's fit depends on the vertex numbering,
+though not on the face order: renumbering a jittered torus moved its values by 7e-5 of the largest
+curvature (median over the vertices), 1.5e-2 at most. So a scattered input's result is libigl's on the
+Morton order, the same whatever the shuffle (but for coincident vertices).
 """
 from __future__ import annotations
 
