@@ -47,14 +47,11 @@ CREASE_ANGLE, SMOOTHING = 45.0, 2.0  # lines3d.DEFAULTS; checked against the lib
 WIDTH, HEIGHT = 800, 600
 BREAKDOWN_DIRECTION = (0.45, 0.35, 1.0)  # the CLI's default direction
 
-# name -> file; "igea_2M" and "igea_4M" are generated (DERIVED)
+# name -> file of the shared folder (the generated meshes are in DERIVED)
 MESH_FILES = {
     "nefertiti_100k": "nefertiti.obj",
     "igea_268k": "igea.ply",
     "igea_1M": "igea_loop1_1M.ply",
-    "igea_2M": None,
-    "igea_4M": None,
-    "igea_1M_shuffled": None,
     # small ones for --quick
     "spot_6k": "spot.obj",
     "armadillo_86k": "armadillo.obj",
@@ -115,13 +112,13 @@ def directions(n):
 
 
 #: The meshes made on the fly from a shared one: name -> (source, how, cached file in CACHE).
-#: "midpoint": trimesh's midpoint subdivision (4x the faces); "bisect": :func:`bisect_matched_edges` (1.9x).
+#: "midpoint": trimesh's midpoint subdivision (4x the faces); "bisect": :func:`bisect_matched_edges` (1.9x);
+#: "shuffle": the same mesh with its vertices and faces in random orders (fixed seed), the worst memory order.
 DERIVED = {
     "igea_2M": ("igea_1M", "bisect", "igea_bisect_2M.ply"),
     "igea_4M": ("igea_1M", "midpoint", "igea_subdiv_4M.ply"),
     "igea_1M_shuffled": ("igea_1M", "shuffle", "igea_shuffled_1M.ply"),
 }
-#: "shuffle": the same mesh with its vertices and faces in random orders (fixed seed), the worst memory order.
 
 
 def mesh_path(name):
@@ -768,7 +765,7 @@ class Bench:
         """The 1M mesh against itself with its vertices and faces shuffled: cold CLI runs (alternating)
         and per-view medians. Not part of ``all``."""
         names = ["igea_1M", "igea_1M_shuffled"]
-        if not all(mesh_path(n).exists() or (n in DERIVED and self.ensure_derived(n)) for n in names):
+        if not all(self.ensure_derived(n) if n in DERIVED else mesh_path(n).exists() for n in names):
             return
         out_dir = Path(tempfile.mkdtemp(prefix="lines3d-bench-order-"))
         env = child_env(self.args)
