@@ -291,7 +291,7 @@ def _chained(name, kind, fields, mesh, opts) -> Polylines:
     cache when it has one (ridges and valleys of a 1M-face mesh: 0.1 s of a cached CLI run), keyed by
     the options they depend on (``kind.options``), which are all their function may read."""
     if kind.view_dependent:
-        return chain(kind.function(fields))
+        return _refined(chain(kind.function(fields)), kind, fields)
     from .diskcache import sources_hash
 
     def compute():
@@ -303,6 +303,23 @@ def _chained(name, kind, fields, mesh, opts) -> Polylines:
 
     return mesh._kept(f"polylines {name}", Polylines.from_arrays, compute, code=sources_hash(_LINE_SOURCES),
                       **{k: opts[k] for k in kind.options})
+
+
+#: A negative run of a kind's ``trim`` attribute is cut only where it is at least this long (px);
+#: shorter ones are flicker (kr about 0 along a scan's contour) and are drawn through.
+TRIM_GAP = 2.0
+
+
+def _refined(P: Polylines, kind, fields) -> Polylines:
+    """A view-dependent kind's chained lines, cut where its ``trim`` attribute is negative over a
+    visible stretch, without the loops too small to draw (see :mod:`lines3d.lines`)."""
+    if kind.trim is None or not len(P):
+        return P
+    from .strokes import PEN_WIDTH, drop_small_loops, project, trim_negative_runs
+
+    P = trim_negative_runs(P, kind.trim, project(fields.camera, P.points)[0], TRIM_GAP)
+    return drop_small_loops(P, project(fields.camera, P.points)[0], kind.min_loop * fields.surface.mean_edge_length,
+                            PEN_WIDTH)
 
 
 class _OnlyOptions(dict):

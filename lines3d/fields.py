@@ -62,6 +62,16 @@ class ViewFields:
         """(ns,) n . v at the smooth vertices."""
         return self._frame[0]
 
+    @cached_property
+    def contour_ndotv(self):
+        """(ns,) n . v at the smooth vertices with the contour normals of
+        :meth:`lines3d.mesh.Mesh.contour_normals` (split at drawn creases only)."""
+        o = self.options
+        N = self.mesh.contour_normals(o["crease_angle"], o["crease_min_length"])
+        out = self.work("contour_ndotv", len(N))
+        np.einsum("ij,ij->i", N, self.camera.view_vectors(self.surface.vertices), out=out)
+        return out
+
     def facing(self, faces):
         """(k,) (p1 - p0) x (p2 - p0) . v at the centroids of the given faces (k,) int: the sign of
         n_f . v (positive on front faces), from those faces alone (no per-mesh normals)."""

@@ -10,6 +10,7 @@ import numpy as np
 from ._jit import compile_kernels
 
 _NAMES = ("_lengths", "_pair_ends", "_walk", "_run_end", "_run_bounds", "_runs_count", "_runs_fill", "_clip",
+          "_fill_short_runs",
           "_zero_segments", "_extrema_edge", "_extrema_count", "_extrema", "_faces_where", "_frame_fields",
           "_sc_fields", "_view_curvature", "_face_gradients", "_directional_gradient", "_densify_count",
           "_densify", "_project_points")
@@ -153,6 +154,53 @@ def _runs_fill(offsets, closed, label, take, out_offsets, out_label, out_closed)
             q += 1
             i = j
     out_offsets[q] = k
+
+
+def _fill_short_runs(offsets, closed, pixels, label, max_length):
+    """Set True, in place in ``label`` (N,) bool, every run of False shorter than ``max_length``
+    (the length of the pixels (N, 2) it spans, from the last True point before it to the first one
+    after it) that has True points on both sides; in a loop (``closed``, its last point repeating
+    its first) a run may wrap around the start. Polylines without a True point are left alone."""
+    for p in range(offsets.shape[0] - 1):
+        s, e = offsets[p], offsets[p + 1]
+        n = e - s
+        if n < 2:
+            continue
+        loop = closed[p]
+        m = n - 1 if loop else n  # distinct points (a loop repeats its first at the end)
+        first = -1
+        for i in range(m):
+            if label[s + i]:
+                first = i
+                break
+        if first < 0:
+            continue
+        # walk from the first True point; in a loop, all the way round back to it
+        steps = m if loop else n - first
+        i = 0
+        while i < steps:
+            a = (first + i) % m if loop else first + i
+            if label[s + a]:
+                i += 1
+                continue
+            # a False run starts at step i, after the True point of step i - 1
+            j = i
+            while j < steps and not label[s + ((first + j) % m if loop else first + j)]:
+                j += 1
+            if j == steps and not loop:
+                break  # runs to the polyline's end: one side only
+            length = 0.0
+            for t in range(i - 1, j):
+                u = s + ((first + t) % m if loop else first + t)
+                w = s + ((first + t + 1) % m if loop else first + t + 1)
+                dx, dy = pixels[w, 0] - pixels[u, 0], pixels[w, 1] - pixels[u, 1]
+                length += np.sqrt(dx * dx + dy * dy)
+            if length < max_length:
+                for t in range(i, j):
+                    label[s + ((first + t) % m if loop else first + t)] = True
+            i = j
+        if loop:
+            label[e - 1] = label[s]
 
 
 def _walk(partner, s):

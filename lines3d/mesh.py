@@ -258,6 +258,14 @@ class FeatureEdges:
         return cls(crease, pairs, mesh.edge_faces[crease], *networks, boundary, mesh.edges[boundary],
                    len(mesh.edges), mesh.mean_edge_length)
 
+    def kept(self, min_length):
+        """(k,) bool: the crease edges drawn at ``crease_min_length`` = ``min_length``: those of a
+        network at least ``min_length`` mean edge lengths long, or closed with more than three edges
+        (0 keeps all). The rest are scan noise (see :func:`lines3d.lines.edges.creases`)."""
+        if min_length <= 0:
+            return np.ones(len(self.crease), bool)
+        return (self.network_length >= min_length) | (self.network_closed & (self.network_count > 3))
+
     def arrays(self):
         """The fields as a dict of arrays (for the disk cache)."""
         return dict({k: getattr(self, k) for k in self._NAMES}, n_edges=np.int64(self.n_edges),
@@ -666,6 +674,43 @@ class Mesh:
                                                    "faces": ((3 * m,), m, 0, (index,))},
                          crease_angle=float(crease_angle))
         return d["offsets"], d["faces"]
+
+    def contour_normals(self, crease_angle, crease_min_length):
+        """(ns, 3) unit normals at the smooth vertices of :meth:`smooth_surface` for occluding
+        contours: the sector normal where a vertex is on a drawn crease (:meth:`FeatureEdges.kept`),
+        else the vertex's whole area-weighted normal. A crease too short to draw (scan noise) then
+        does not cut the contour: both sides of its edges see the same n . v (cached)."""
+        key = ("contour_normals", float(crease_angle), float(crease_min_length))
+        if key not in self._cache:
+            s = self.smooth_surface(crease_angle)
+            fe = self.feature_edges(crease_angle)
+            on_drawn = np.zeros(len(self.vertices), bool)
+            on_drawn[fe.crease_vertices[fe.kept(crease_min_length)].reshape(-1)] = True
+            split = on_drawn[s.parent]
+            N = np.where(split[:, None], s.normals, self.vertex_normals[s.parent])
+            self._cache[key] = _frozen(N)
+        return self._cache[key]
+
+    def contour_face_edges(self, crease_angle):
+        """(m, 3) join keys of the sides of :meth:`smooth_surface`'s faces for occluding contours: the
+        smooth edge id, except that the two sides of an edge split by a crease share the smaller id
+        (so the crossings there chain, see :meth:`contour_normals`). Cached; needs no edge topology
+        of the mesh itself."""
+        key = ("contour_face_edges", float(crease_angle))
+        if key not in self._cache:
+            s = self.smooth_surface(crease_angle)
+            keys = np.arange(len(s.edges), dtype=np.int64)
+            split = (np.bincount(s.parent, minlength=len(self.vertices)) > 1)[s.parent]
+            near = np.flatnonzero(split[s.edges].any(axis=1))
+            if len(near):
+                pairs = np.sort(s.parent[s.edges[near]], axis=1)
+                _, group = np.unique(pairs, axis=0, return_inverse=True)
+                group = group.reshape(-1)
+                first = np.full(group.max() + 1, np.iinfo(np.int64).max)
+                np.minimum.at(first, group, near)
+                keys[near] = first[group]
+            self._cache[key] = _frozen(keys[s.face_edges])
+        return self._cache[key]
 
     def smooth_surface(self, crease_angle):
         """The mesh split along creases sharper than ``crease_angle`` degrees (cached)."""

@@ -50,6 +50,9 @@ from .strokes import subdivision
 #: Which kind keeps a line that several kinds draw: earlier in this tuple wins. Kinds not listed
 #: come after, in the order they appear.
 PRIORITY = ("contours", "boundaries", "creases", "suggestive_contours", "ridges", "valleys", "apparent_ridges")
+#: The kinds whose near-coincident strokes :func:`drop_doubles` draws once: the lines along the
+#: mesh's edges and the contours (curvature lines keep theirs until their scale is chosen per drawing).
+DOUBLES_KINDS = ("contours", "creases", "boundaries")
 #: Label of every stroke when kinds are merged into one layer (``merge_kinds=True``).
 MERGED_KIND = "lines"
 #: Strokes shorter than this (px) count as "short" in :func:`stats`.
@@ -469,6 +472,95 @@ def dedupe(S: Strokes, tolerance=1.0, priority=PRIORITY, max_angle=30.0):
                 higher = _Samples.concatenate([higher, kept])
     parts = [out[k] for k in dict.fromkeys(zip(S.hidden.tolist(), S.kind.tolist())) if k in out]
     return Strokes.concatenate(parts, size=S.size), removed
+
+
+def drop_doubles(S: Strokes, tolerance=1.0, max_angle=30.0, kinds=DOUBLES_KINDS):
+    """Draw once what one kind draws twice: near-coincident strokes of one layer (a contour's parallel
+    strands on a scan's silhouette, a crease on a seam, two parts touching).
+
+    A point of a stroke is *doubled* where it lies within ``tolerance`` px of a longer stroke of the
+    same layer (same kind and visibility; ties: the earlier stroke), runs within ``max_angle`` degrees
+    of parallel to it and is not past one of its open ends. Doubled runs of at least ``tolerance`` are
+    cut from the shorter stroke, as :func:`dedupe` cuts across kinds; pieces shorter than
+    ``tolerance`` left by a cut are dropped. Only strokes of ``kinds`` are looked at. Returns the
+    new Strokes.
+    """
+    tol = _tolerance(tolerance, "dedupe_tolerance", allow_none=False)
+    if tol == 0 or len(S) < 2:
+        return S
+    mine = np.isin(S.kind.astype(str), list(kinds))
+    if not mine.all():
+        rest = drop_doubles(S.select(mine), tol, max_angle, kinds) if mine.sum() >= 2 else S.select(mine)
+        other = S.select(~mine)
+        parts = []
+        for key in dict.fromkeys(zip(S.hidden.tolist(), S.kind.tolist())):  # layers in their first order
+            for P in (rest, other):
+                parts.append(P.select((P.hidden == key[0]) & (P.kind == key[1])))
+        return Strokes.concatenate(parts, size=S.size)
+    cos_max = math.cos(math.radians(float(max_angle)))
+    layer = np.unique(np.c_[S.hidden.astype(np.int64), np.unique(S.kind, return_inverse=True)[1].reshape(-1)],
+                      axis=0, return_inverse=True)[1].reshape(-1)
+    lengths = S.lengths()
+    # rank: longer strokes first, then earlier ones; a point is doubled only by a better-ranked stroke
+    rank = np.empty(len(S), np.int64)
+    rank[np.lexsort((np.arange(len(S)), -lengths))] = np.arange(len(S))
+    L = _Samples.of(_densify(S, tol / 2))
+    D = L.strokes
+    sid = D.stroke_ids()
+    from . import grid2d
+
+    X = np.ascontiguousarray(D.points, dtype=np.float64)
+    g = grid2d.build(X, min_cell=tol)
+    _, near = grid2d.knn(g, X, 16, float(tol) * (1 + 1e-9))
+    doubled = np.zeros(len(X), bool)
+    f = np.ascontiguousarray
+    _compiled()["_doubled_of"](near, g.points, f(L.tangents, dtype=np.float64), f(arc_length(D)),
+                               f(lengths[sid]), f(~S.closed[sid]), f(sid), f(layer[sid]), f(rank[sid]),
+                               float(cos_max), 1e-9 * (1 + tol), doubled)
+    if not doubled.any():
+        return S
+    # ignore doubled runs shorter than tol (a crossing, a touch at a junction)
+    seg = np.linalg.norm(np.diff(X, axis=0), axis=1)
+    arc = np.cumsum(np.r_[0.0, seg])
+    same_prev = np.r_[False, sid[1:] == sid[:-1]]
+    same_next = np.r_[sid[1:] == sid[:-1], False]
+    rs = np.flatnonzero(doubled & ~(np.r_[False, doubled[:-1]] & same_prev))
+    re_ = np.flatnonzero(doubled & ~(np.r_[doubled[1:], False] & same_next))
+    short = arc[re_] - arc[rs] < tol
+    mark = np.zeros(len(X) + 1, np.int64)
+    np.add.at(mark, rs[short], 1)
+    np.add.at(mark, re_[short] + 1, -1)
+    doubled &= np.cumsum(mark[:-1]) == 0
+    touched = np.bincount(sid[doubled], minlength=len(S)) > 0
+    if not touched.any():
+        return S
+    cut = _runs(D.select(touched), ~doubled[np.repeat(touched, D.counts)], extend=True)
+    cut = cut.select(cut.lengths() >= tol)
+    keep = S.select(~touched)
+    parts = []
+    for key in dict.fromkeys(zip(S.hidden.tolist(), S.kind.tolist())):  # layers in their first order
+        for P in (keep, cut):
+            parts.append(P.select((P.hidden == key[0]) & (P.kind == key[1])))
+    return Strokes.concatenate(parts, size=S.size)
+
+
+def _doubled_of(near, P, T, arc, total, is_open, sid, layer, rank, cos_max, eps, out):
+    """Compiled test of :func:`drop_doubles`: out[i] = a sample near[i] (-1 pads) of a better-ranked
+    stroke of i's layer runs alongside P[i]."""
+    for i in range(P.shape[0]):
+        for q in range(near.shape[1]):
+            j = near[i, q]
+            if j < 0:
+                break
+            if sid[j] == sid[i] or layer[j] != layer[i] or rank[j] >= rank[i]:
+                continue
+            if abs(T[i, 0] * T[j, 0] + T[i, 1] * T[j, 1]) < cos_max:
+                continue
+            along = arc[j] + (P[i, 0] - P[j, 0]) * T[j, 0] + (P[i, 1] - P[j, 1]) * T[j, 1]
+            if is_open[j] and (along < -eps or along > total[j] + eps):
+                continue
+            out[i] = True
+            break
 
 
 class _Samples:
@@ -1038,7 +1130,7 @@ def _improve(A, B, perm, flip, pen, nbr, kicks, seed=0):
 # The ordering kernels: plain Python until _compiled() replaces each by its numba compilation
 # (cached on disk), so importing this module does not import numba.
 _KERNELS = ("_sxy", "_exy", "_d", "_cost", "_reverse", "_relocate", "_touch", "_try_item", "_local_search", "_next",
-            "_copy_order", "_kicks", "_point_polyline_distance", "_first_alongside_of")
+            "_copy_order", "_kicks", "_point_polyline_distance", "_first_alongside_of", "_doubled_of")
 
 
 def _compiled():
@@ -1327,12 +1419,13 @@ def _kicks(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touched, tmp
 
 
 def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolerance=0.5, merge_kinds=False,
-            min_length=3.0, simplify_tolerance=0.1, reversal_tolerance=1.0, order_strokes=True, origin=(0.0, 0.0)):
+            min_length=3.0, doubles_tolerance=None, simplify_tolerance=0.1, reversal_tolerance=1.0, order_strokes=True, origin=(0.0, 0.0)):
     """Plotter-ready strokes: dedupe -> merge -> drop_short -> simplify -> order.
 
     Parameters (px unless said)
     ---------------------------
     dedupe_tolerance : float or None (None: skip), see :func:`dedupe`
+    doubles_tolerance : float or None (default None: skip), see :func:`drop_doubles` (after dedupe)
     priority : sequence of kind names, see :data:`PRIORITY`
     merge_tolerance : float or None, see :func:`merge`
     merge_kinds : bool or str, one layer for all kinds
@@ -1350,6 +1443,7 @@ def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolera
         raise OptionError(f"process() needs Strokes (see Strokes.from_drawing), got {type(S).__name__}")
     opts = {n: _tolerance(v, n) for n, v in (("dedupe_tolerance", dedupe_tolerance),
                                              ("merge_tolerance", merge_tolerance), ("min_length", min_length),
+                                             ("doubles_tolerance", doubles_tolerance),
                                              ("simplify_tolerance", simplify_tolerance),
                                              ("reversal_tolerance", reversal_tolerance))}
     report = {"before": stats(S), "dedupe": {}, "seconds": {}}
@@ -1362,6 +1456,8 @@ def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolera
 
     if opts["dedupe_tolerance"]:
         S, report["dedupe"] = timed("dedupe", dedupe, S, opts["dedupe_tolerance"], priority)
+    if opts["doubles_tolerance"]:
+        S = timed("doubles", drop_doubles, S, opts["doubles_tolerance"])
     if opts["merge_tolerance"] is not None or merge_kinds:
         S = timed("merge", merge, S, opts["merge_tolerance"] or 0.0, merge_kinds)
     if opts["min_length"]:

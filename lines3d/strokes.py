@@ -108,3 +108,57 @@ def run_pieces(P: Polylines, label, min_run=2):
     lab, out_closed = np.empty(count[0], np.bool_), np.empty(count[0], np.bool_)
     kernels["_runs_fill"](offsets, closed, label, take, out_offsets, lab, out_closed)
     return take, out_offsets, lab, out_closed
+
+
+#: One plotter pen, 0.3 mm, in CSS pixels (96 per inch): the width below which a gap or a loop
+#: of a drawing at its own size cannot be seen.
+PEN_WIDTH = 0.3 * 96.0 / 25.4
+
+
+def trim_negative_runs(P: Polylines, name, pixels, min_gap):
+    """Cut the polylines where the per-point attribute ``name`` is negative, with hysteresis.
+
+    A negative run is cut out only where it is at least ``min_gap`` pixels long (``pixels`` (N, 2),
+    the image positions of ``P.points``); shorter ones, flicker between positive parts, are kept.
+    Then a positive run shorter than ``min_gap`` between two negative ones is cut too: a closing,
+    then an opening, of the positive set along each line. Each kept piece runs to the first point
+    of the run cut after it. The attribute is dropped from
+    the result. Returns the new Polylines.
+    """
+    from .kernels import compiled
+
+    attrs = dict(P.attrs)
+    values = attrs.pop(name)
+    P = Polylines(P.points, P.offsets, attrs, P.closed)
+    if not len(P.points):
+        return P
+    label = np.ascontiguousarray(values >= 0)
+    args = (np.ascontiguousarray(P.offsets, dtype=np.int64), np.ascontiguousarray(P.closed, dtype=np.bool_),
+            np.ascontiguousarray(pixels, dtype=np.float64))
+    fill = compiled()["_fill_short_runs"]
+    fill(*args, label, float(min_gap))  # closing: short negative runs between positive ones are kept
+    np.logical_not(label, out=label)
+    fill(*args, label, float(min_gap))  # opening: short positive runs between negative ones are cut
+    np.logical_not(label, out=label)
+    take, offsets, lab, closed = run_pieces(P, label, min_run=1)
+    pieces = P.take(take, offsets, closed)
+    return pieces.select(lab)
+
+
+def drop_small_loops(P: Polylines, pixels, min_extent, min_pixels):
+    """Drop the closed polylines whose world extent (largest side of their bounding box) is below
+    ``min_extent`` or whose image extent (``pixels`` (N, 2) of ``P.points``) is below
+    ``min_pixels``. Returns the new Polylines."""
+    if not len(P) or not P.closed.any():
+        return P
+    starts = P.offsets[:-1]
+    nonempty = np.diff(P.offsets) > 0
+    keep = np.ones(len(P), bool)
+    idx = np.flatnonzero(P.closed & nonempty)
+    for values, limit in ((P.points, min_extent), (pixels, min_pixels)):
+        hi = np.maximum.reduceat(values, starts[nonempty], axis=0)
+        lo = np.minimum.reduceat(values, starts[nonempty], axis=0)
+        extent = np.zeros(len(P))
+        extent[nonempty] = (hi - lo).max(axis=1)
+        keep[idx] &= extent[idx] >= limit
+    return P.select(keep)

@@ -6,6 +6,11 @@
 (view-independent kinds are chained once per mesh and options, then reused). A view-independent
 kind also names the extraction options its lines depend on: they key its cached polylines, in
 memory and on disk, and its function may read no other (:func:`lines3d.drawing._chained` checks).
+
+A kind may also name a per-point attribute ``trim``: the chained lines are cut where it is negative
+over a visible stretch (hysteresis, :func:`lines3d.strokes.trim_negative_runs`), and its closed
+loops too small to be resolved (below ``min_loop`` mean edge lengths on the surface, or a pen
+width in the image) are dropped.
 """
 from typing import Callable, NamedTuple
 
@@ -14,19 +19,20 @@ from .curvature_lines import apparent_ridges, ridges, suggestive_contours, valle
 from .edges import boundaries, creases
 
 
-
 class Kind(NamedTuple):
     function: Callable
     description: str
     view_dependent: bool
     options: tuple = ()
+    trim: str = None
+    min_loop: float = 0.0
 
 
 _RIDGE_OPTIONS = ("crease_angle", "smoothing", "ridge_threshold")  # the curvature, then the threshold
 
 KINDS = {
     "contours": Kind(contours, "occluding contours: the zero set of n.v where kr >= 0, plus silhouette creases",
-                     True),
+                     True, trim="kr", min_loop=2.0),
     "suggestive_contours": Kind(suggestive_contours, "kr = 0 where D_w kr > 0: almost-contours (DeCarlo 2003)",
                                 True),
     "ridges": Kind(ridges, "maxima of the largest curvature k1 > 0 along its direction (Ohtake 2004)", False,

@@ -17,10 +17,7 @@ def creases(fields):
     """
     m = fields.mesh
     fe = m.feature_edges(fields.options["crease_angle"])
-    keep = np.ones(len(fe.crease), bool)
-    if fields.options["crease_min_length"] > 0:
-        long_enough = fe.network_length >= fields.options["crease_min_length"]
-        keep = long_enough | (fe.network_closed & (fe.network_count > 3))
+    keep = fe.kept(fields.options["crease_min_length"])
     return edge_segments(m.vertices, fe.crease_vertices[keep], fe.crease[keep],
                          {"strength": np.ones(int(keep.sum()))})
 
