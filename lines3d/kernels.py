@@ -167,7 +167,10 @@ def _fill_short_runs(offsets, closed, pixels, label, max_length):
         if n < 2:
             continue
         loop = closed[p]
-        m = n - 1 if loop else n  # distinct points (a loop repeats its first at the end)
+        # distinct points (a loop repeats its first at the end); walking from the first True point,
+        # step t is point (first + t) % m: a loop goes all the way round back to it, an open line
+        # stops at its end (there the index never reaches m)
+        m = n - 1 if loop else n
         first = -1
         for i in range(m):
             if label[s + i]:
@@ -175,29 +178,26 @@ def _fill_short_runs(offsets, closed, pixels, label, max_length):
                 break
         if first < 0:
             continue
-        # walk from the first True point; in a loop, all the way round back to it
         steps = m if loop else n - first
         i = 0
         while i < steps:
-            a = (first + i) % m if loop else first + i
-            if label[s + a]:
+            if label[s + (first + i) % m]:
                 i += 1
                 continue
             # a False run starts at step i, after the True point of step i - 1
             j = i
-            while j < steps and not label[s + ((first + j) % m if loop else first + j)]:
+            while j < steps and not label[s + (first + j) % m]:
                 j += 1
             if j == steps and not loop:
                 break  # runs to the polyline's end: one side only
             length = 0.0
             for t in range(i - 1, j):
-                u = s + ((first + t) % m if loop else first + t)
-                w = s + ((first + t + 1) % m if loop else first + t + 1)
+                u, w = s + (first + t) % m, s + (first + t + 1) % m
                 dx, dy = pixels[w, 0] - pixels[u, 0], pixels[w, 1] - pixels[u, 1]
                 length += np.sqrt(dx * dx + dy * dy)
             if length < max_length:
                 for t in range(i, j):
-                    label[s + ((first + t) % m if loop else first + t)] = True
+                    label[s + (first + t) % m] = True
             i = j
         if loop:
             label[e - 1] = label[s]

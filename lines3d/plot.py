@@ -486,25 +486,18 @@ def drop_doubles(S: Strokes, tolerance=1.0, max_angle=30.0, kinds=DOUBLES_KINDS)
     new Strokes.
     """
     tol = _tolerance(tolerance, "dedupe_tolerance", allow_none=False)
-    if tol == 0 or len(S) < 2:
-        return S
     mine = np.isin(S.kind.astype(str), list(kinds))
-    if not mine.all():
-        rest = drop_doubles(S.select(mine), tol, max_angle, kinds) if mine.sum() >= 2 else S.select(mine)
-        other = S.select(~mine)
-        parts = []
-        for key in dict.fromkeys(zip(S.hidden.tolist(), S.kind.tolist())):  # layers in their first order
-            for P in (rest, other):
-                parts.append(P.select((P.hidden == key[0]) & (P.kind == key[1])))
-        return Strokes.concatenate(parts, size=S.size)
+    if tol == 0 or mine.sum() < 2:
+        return S
+    M = S.select(mine)
     cos_max = math.cos(math.radians(float(max_angle)))
-    layer = np.unique(np.c_[S.hidden.astype(np.int64), np.unique(S.kind, return_inverse=True)[1].reshape(-1)],
+    layer = np.unique(np.c_[M.hidden.astype(np.int64), np.unique(M.kind, return_inverse=True)[1].reshape(-1)],
                       axis=0, return_inverse=True)[1].reshape(-1)
-    lengths = S.lengths()
+    lengths = M.lengths()
     # rank: longer strokes first, then earlier ones; a point is doubled only by a better-ranked stroke
-    rank = np.empty(len(S), np.int64)
-    rank[np.lexsort((np.arange(len(S)), -lengths))] = np.arange(len(S))
-    L = _Samples.of(_densify(S, tol / 2))
+    rank = np.empty(len(M), np.int64)
+    rank[np.lexsort((np.arange(len(M)), -lengths))] = np.arange(len(M))
+    L = _Samples.of(_densify(M, tol / 2))
     D = L.strokes
     sid = D.stroke_ids()
     from . import grid2d
@@ -515,33 +508,43 @@ def drop_doubles(S: Strokes, tolerance=1.0, max_angle=30.0, kinds=DOUBLES_KINDS)
     doubled = np.zeros(len(X), bool)
     f = np.ascontiguousarray
     _compiled()["_doubled_of"](near, g.points, f(L.tangents, dtype=np.float64), f(arc_length(D)),
-                               f(lengths[sid]), f(~S.closed[sid]), f(sid), f(layer[sid]), f(rank[sid]),
+                               f(lengths[sid]), f(~M.closed[sid]), f(sid), f(layer[sid]), f(rank[sid]),
                                float(cos_max), 1e-9 * (1 + tol), doubled)
-    if not doubled.any():
-        return S
     # ignore doubled runs shorter than tol (a crossing, a touch at a junction)
-    seg = np.linalg.norm(np.diff(X, axis=0), axis=1)
-    arc = np.cumsum(np.r_[0.0, seg])
-    same_prev = np.r_[False, sid[1:] == sid[:-1]]
-    same_next = np.r_[sid[1:] == sid[:-1], False]
-    rs = np.flatnonzero(doubled & ~(np.r_[False, doubled[:-1]] & same_prev))
-    re_ = np.flatnonzero(doubled & ~(np.r_[doubled[1:], False] & same_next))
-    short = arc[re_] - arc[rs] < tol
-    mark = np.zeros(len(X) + 1, np.int64)
-    np.add.at(mark, rs[short], 1)
-    np.add.at(mark, re_[short] + 1, -1)
-    doubled &= np.cumsum(mark[:-1]) == 0
-    touched = np.bincount(sid[doubled], minlength=len(S)) > 0
+    doubled &= ~_short_runs(doubled, np.linalg.norm(np.diff(X, axis=0), axis=1), sid, tol)
+    touched = np.bincount(sid[doubled], minlength=len(M)) > 0
     if not touched.any():
         return S
     cut = _runs(D.select(touched), ~doubled[np.repeat(touched, D.counts)], extend=True)
     cut = cut.select(cut.lengths() >= tol)
-    keep = S.select(~touched)
-    parts = []
-    for key in dict.fromkeys(zip(S.hidden.tolist(), S.kind.tolist())):  # layers in their first order
-        for P in (keep, cut):
-            parts.append(P.select((P.hidden == key[0]) & (P.kind == key[1])))
-    return Strokes.concatenate(parts, size=S.size)
+    return _in_layer_order(S, [S.select(~mine), M.select(~touched), cut])
+
+
+def _short_runs(mask, seg, sid, tol):
+    """(n,) bool: the points of the runs of True in ``mask`` (n,) shorter than ``tol`` along their
+    stroke (``seg`` (n - 1,) the spacing of consecutive points, ``sid`` (n,) their strokes)."""
+    out = np.zeros(len(mask), bool)
+    if not mask.any():
+        return out
+    arc = np.cumsum(np.r_[0.0, seg])
+    same_prev = np.r_[False, sid[1:] == sid[:-1]]
+    same_next = np.r_[sid[1:] == sid[:-1], False]
+    rs = np.flatnonzero(mask & ~(np.r_[False, mask[:-1]] & same_prev))
+    re_ = np.flatnonzero(mask & ~(np.r_[mask[1:], False] & same_next))
+    short = arc[re_] - arc[rs] < tol
+    mark = np.zeros(len(mask) + 1, np.int64)
+    np.add.at(mark, rs[short], 1)
+    np.add.at(mark, re_[short] + 1, -1)
+    return np.cumsum(mark[:-1]) > 0
+
+
+def _in_layer_order(S: Strokes, parts) -> Strokes:
+    """The strokes of ``parts`` (Strokes drawn from ``S``) grouped by layer, layers in the order of
+    their first stroke in ``S``, each part's strokes in their order."""
+    out = []
+    for hidden, kind in dict.fromkeys(zip(S.hidden.tolist(), S.kind.tolist())):
+        out.extend(P.select((P.hidden == hidden) & (P.kind == kind)) for P in parts)
+    return Strokes.concatenate(out, size=S.size)
 
 
 def _doubled_of(near, P, T, arc, total, is_open, sid, layer, rank, cos_max, eps, out):
@@ -604,19 +607,8 @@ def _remove_coincident(low: Strokes, L: _Samples, high: _Samples, tol, cos_max):
     coin = first >= 0
     # ignore coincident runs shorter than tol (a shallow crossing, a touch)
     sid = L.strokes.stroke_ids()
-    n = len(X)
     seg = np.linalg.norm(np.diff(X, axis=0), axis=1)  # (n - 1,) sample spacing
-    if coin.any():
-        arc = np.cumsum(np.r_[0.0, seg])
-        same_prev = np.r_[False, sid[1:] == sid[:-1]]
-        same_next = np.r_[sid[1:] == sid[:-1], False]
-        rs = np.flatnonzero(coin & ~(np.r_[False, coin[:-1]] & same_prev))
-        re_ = np.flatnonzero(coin & ~(np.r_[coin[1:], False] & same_next))
-        short = arc[re_] - arc[rs] < tol
-        mark = np.zeros(n + 1, np.int64)
-        np.add.at(mark, rs[short], 1)
-        np.add.at(mark, re_[short] + 1, -1)
-        coin &= np.cumsum(mark[:-1]) == 0
+    coin &= ~_short_runs(coin, seg, sid, tol)
     gone = {}
     if coin.any():
         both = coin[:-1] & coin[1:] & (sid[1:] == sid[:-1])

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .chain import Polylines
+from .chain import Polylines, selected_ranges
 
 
 #: at most this many visibility samples on one segment (segments near the eye plane are huge in px)
@@ -122,8 +122,7 @@ def trim_negative_runs(P: Polylines, name, pixels, min_gap):
     the image positions of ``P.points``); shorter ones, flicker between positive parts, are kept.
     Then a positive run shorter than ``min_gap`` between two negative ones is cut too: a closing,
     then an opening, of the positive set along each line. Each kept piece runs to the first point
-    of the run cut after it. The attribute is dropped from
-    the result. Returns the new Polylines.
+    of the run cut after it. The attribute is dropped from the result. Returns the new Polylines.
     """
     from .kernels import compiled
 
@@ -141,8 +140,8 @@ def trim_negative_runs(P: Polylines, name, pixels, min_gap):
     fill(*args, label, float(min_gap))  # opening: short positive runs between negative ones are cut
     np.logical_not(label, out=label)
     take, offsets, lab, closed = run_pieces(P, label, min_run=1)
-    pieces = P.take(take, offsets, closed)
-    return pieces.select(lab)
+    points, piece_offsets, idx = selected_ranges(offsets, lab)
+    return P.take(take[points], piece_offsets, closed[idx])
 
 
 def drop_small_loops(P: Polylines, pixels, min_extent, min_pixels):

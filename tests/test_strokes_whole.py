@@ -291,6 +291,22 @@ def cube():
     return V @ CUBE_ROT.T, F
 
 
+def assert_drawn_once(S, expected, hidden, name):
+    """Assert the strokes cover each ``expected`` line (>= 98 % within 1 px), their total length is the
+    lines' within 2 %, nothing is drawn off them and nothing on the ``hidden`` ones; returns the message."""
+    cover, drawn, off, on_hidden = check_lines(S, expected, hidden)
+    want = seg_length(expected)
+    msg = (f"{name}: {describe(S)}; drawn {drawn:.1f} px vs {len(expected)} lines {want:.1f} px "
+           f"({drawn / want - 1:+.2%}); min line coverage {min(cover):.4f}; off the lines {off:.1f} px; "
+           f"on hidden lines {on_hidden:.1f} px")
+    print(msg)
+    assert min(cover) >= 0.98, msg
+    assert drawn == pytest.approx(want, rel=0.02), msg
+    assert on_hidden == 0.0, msg
+    assert off == 0.0, msg
+    return msg
+
+
 @pytest.mark.parametrize("projection", ["perspective", "orthographic"])
 def test_cube_draws_its_nine_visible_edges_once(cube, projection):
     """A cube seen from (1, 0.8, 0.6) (cube frame) shows three faces: its drawing is the 9 visible
@@ -302,16 +318,7 @@ def test_cube_draws_its_nine_visible_edges_once(cube, projection):
     assert (faces > 0).sum() == 9 and (faces == 2).sum() == 3  # the setup: 6 outline + 3 inner edges
     visible = [s for s, f in zip(segs, faces) if f]
     hidden = [s for s, f in zip(segs, faces) if not f]
-    cover, drawn, off, on_hidden = check_lines(S, visible, hidden)
-    want = seg_length(visible)
-    msg = (f"cube {projection}: {describe(S)}; drawn {drawn:.1f} px vs 9 edges {want:.1f} px "
-           f"({drawn / want - 1:+.2%}); min edge coverage {min(cover):.4f}; off the edges {off:.1f} px; "
-           f"on hidden edges {on_hidden:.1f} px")
-    print(msg)
-    assert min(cover) >= 0.98, msg
-    assert drawn == pytest.approx(want, rel=0.02), msg
-    assert on_hidden == 0.0, msg
-    assert off == 0.0, msg
+    assert_drawn_once(S, visible, hidden, f"cube {projection}")
 
 
 # --- 5. two boxes sharing a face ----------------------------------------------------------------------------
@@ -347,17 +354,9 @@ def test_two_touching_boxes_draw_every_visible_line_once(two_boxes):
         faces_eye = (CUBE_ROT @ n) @ (cam.eye - CUBE_ROT @ c) > 0
         (expected if faces_eye else hidden).append(project(cam, np.asarray(ends, float) @ CUBE_ROT.T))
     assert len(expected) == 11
-    cover, drawn, off, on_hidden = check_lines(S, expected, hidden)
-    want = seg_length(expected)
+    msg = assert_drawn_once(S, expected, hidden, "two boxes")
     doubled = doubled_length(S, [p for e in expected for p in e])
-    msg = (f"two boxes: {describe(S)}; drawn {drawn:.1f} px vs 11 lines {want:.1f} px ({drawn / want - 1:+.2%}); "
-           f"min line coverage {min(cover):.4f}; off the lines {off:.1f} px; on hidden lines {on_hidden:.1f} px; "
-           f"doubled {doubled:.1f} px")
-    print(msg)
-    assert min(cover) >= 0.98, msg
-    assert drawn == pytest.approx(want, rel=0.02), msg
-    assert doubled == 0.0, msg
-    assert off == 0.0, msg
+    assert doubled == 0.0, f"{msg}; doubled {doubled:.1f} px"
 
 
 # --- 6. no overshoot where a stroke ends on another ----------------------------------------------------------

@@ -20,9 +20,9 @@ def contours(fields):
     # kr rides along as an attribute: the kr < 0 parts are cut after chaining, with hysteresis
     # (Kind.trim), so that kr flickering about 0 on a scan does not chop the contour into dashes
     m = fields.mesh
-    # n.v from normals split at drawn creases only, keyed by the mesh's edges: across a crease too
-    # short to draw (scans have thousands), both sides give the same crossing, and the contour runs
-    # on instead of ending there
+    # n.v from normals split at drawn creases only, and one key for the two sides of a split edge:
+    # across a crease too short to draw (scans have thousands), both sides give the same crossing,
+    # and the contour runs on instead of ending there
     smooth = zero_crossings(s.vertices, s.faces, m.contour_face_edges(fields.options["crease_angle"]),
                             fields.contour_ndotv, attrs={"kr": fields.kr_sin2})
     smooth.attrs["strength"] = np.ones((len(smooth), 2))
@@ -30,7 +30,8 @@ def contours(fields):
     f1, f2 = fe.crease_faces[:, 0], fe.crease_faces[:, 1]
     two = np.flatnonzero((f2 >= 0) & fe.kept(fields.options["crease_min_length"]))
     sil = two[np.sign(fields.facing(f1[two])) != np.sign(fields.facing(f2[two]))]
-    edges = edge_segments(m.vertices, fe.crease_vertices[sil], fe.crease[sil], {"strength": np.ones(len(sil)), "kr": np.ones(len(sil))})
+    ones = np.ones(len(sil))
+    edges = edge_segments(m.vertices, fe.crease_vertices[sil], fe.crease[sil], {"strength": ones, "kr": ones})
     # a crease contour meets the smooth contour at a crease vertex, which the two key spaces
     # do not share; that junction is left as two polyline ends.
     return Segments.concatenate([smooth, edges], key_offsets=[0, len(s.edges)])
