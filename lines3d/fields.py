@@ -45,32 +45,29 @@ class ViewFields:
 
     @cached_property
     def _frame(self):
-        """ndotv, u, w2, kr_sin2 (ns,) each, in one kernel pass."""
+        """ndotv, u, w2, kr_sin2, contour_ndotv (ns,) each, in one kernel pass."""
         from .kernels import compiled
 
-        s, cam = self.surface, self.camera
+        s, cam, o = self.surface, self.camera, self.options
         n = len(s.vertices)
         _, _, ndotv, kr = self._scalars
         c = self.curvature
-        u, w2 = self.work("u", n), self.work("w2", n)
-        compiled()["_frame_fields"](s.vertices, s.normals, c.e1, c.e2, c.k1, c.k2, cam.eye, cam.forward,
-                                    cam.perspective, ndotv, u, w2, kr)
-        return ndotv, u, w2, kr
+        u, w2, ndotv_c = self.work("u", n), self.work("w2", n), self.work("contour_ndotv", n)
+        Nc = self.mesh.contour_normals(o["crease_angle"], o["crease_min_length"])
+        compiled()["_frame_fields"](s.vertices, s.normals, Nc, c.e1, c.e2, c.k1, c.k2, cam.eye, cam.forward,
+                                    cam.perspective, ndotv, ndotv_c, u, w2, kr)
+        return ndotv, u, w2, kr, ndotv_c
 
     @property
     def ndotv(self):
         """(ns,) n . v at the smooth vertices."""
         return self._frame[0]
 
-    @cached_property
+    @property
     def contour_ndotv(self):
         """(ns,) n . v at the smooth vertices with the contour normals of
         :meth:`lines3d.mesh.Mesh.contour_normals` (split at drawn creases only)."""
-        o = self.options
-        N = self.mesh.contour_normals(o["crease_angle"], o["crease_min_length"])
-        out = self.work("contour_ndotv", len(N))
-        np.einsum("ij,ij->i", N, self.camera.view_vectors(self.surface.vertices), out=out)
-        return out
+        return self._frame[4]
 
     def facing(self, faces):
         """(k,) (p1 - p0) x (p2 - p0) . v at the centroids of the given faces (k,) int: the sign of

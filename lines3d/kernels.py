@@ -444,9 +444,9 @@ def _zero_segments(V, F, FE, f, A, tests, faces, pts, keys, vals, keep):
         keep[q] = _clip(pts, vals, keys, q, tests)
 
 
-def _frame_fields(P, N, e1, e2, k1, k2, eye, forward, perspective, ndotv, u, w2, kr):
-    """Per vertex, of the unit view vector v toward the eye: n.v, its frame coordinates u = v.e1,
-    w2 = v.e2 and kr sin^2(theta) = k1 u^2 + k2 w2^2."""
+def _frame_fields(P, N, Nc, e1, e2, k1, k2, eye, forward, perspective, ndotv, ndotv_c, u, w2, kr):
+    """Per vertex, of the unit view vector v toward the eye: n.v, n_c.v for the contour normals
+    ``Nc``, its frame coordinates u = v.e1, w2 = v.e2 and kr sin^2(theta) = k1 u^2 + k2 w2^2."""
     for i in prange(P.shape[0]):
         if perspective:
             x, y, z = eye[0] - P[i, 0], eye[1] - P[i, 1], eye[2] - P[i, 2]
@@ -456,6 +456,7 @@ def _frame_fields(P, N, e1, e2, k1, k2, eye, forward, perspective, ndotv, u, w2,
         else:
             x, y, z = -forward[0], -forward[1], -forward[2]
         ndotv[i] = N[i, 0] * x + N[i, 1] * y + N[i, 2] * z
+        ndotv_c[i] = Nc[i, 0] * x + Nc[i, 1] * y + Nc[i, 2] * z
         a = e1[i, 0] * x + e1[i, 1] * y + e1[i, 2] * z
         b = e2[i, 0] * x + e2[i, 1] * y + e2[i, 2] * z
         u[i], w2[i] = a, b
