@@ -1,0 +1,118 @@
+"""Exact answers for the pieces behind whole contours: the hysteresis trim, the small-loop drop, the
+contour join keys across creases and the same-kind doubles step."""
+import numpy as np
+import pytest
+
+import lines3d
+from lines3d.chain import Polylines
+from lines3d.plot import Strokes, drop_doubles
+from lines3d.strokes import drop_small_loops, trim_negative_runs
+
+import meshes
+
+
+def _line(values, closed=False):
+    """A polyline along x at 1 px spacing (pixels = the points' x, y), attribute ``kr`` = values."""
+    n = len(values)
+    P = np.c_[np.arange(n, dtype=float), np.zeros(n), np.zeros(n)]
+    return Polylines(P, np.array([0, n], np.int64), {"kr": np.asarray(values, float)}, np.array([closed]))
+
+
+def _pieces(P):
+    return [P.points[a:b, 0].tolist() for a, b in zip(P.offsets[:-1], P.offsets[1:])]
+
+
+def test_a_long_negative_run_is_cut_and_the_pieces_reach_into_it():
+    """kr < 0 at x = 4, 5 spans x = 3 .. 6 (3 px >= 2): cut; the first piece runs to x = 4, the first
+    point of the cut run, the second starts at x = 6. The attribute is dropped."""
+    P = _line([1, 1, 1, 1, -1, -1, 1, 1, 1, 1, 1])
+    out = trim_negative_runs(P, "kr", P.points[:, :2], 2.0)
+    assert _pieces(out) == [[0, 1, 2, 3, 4], [6, 7, 8, 9, 10]]
+    assert "kr" not in out.attrs and not out.closed.any()
+
+
+def test_a_short_negative_run_is_drawn_through():
+    """kr < 0 at x = 5 alone spans x = 4 .. 6: 2 px, cut at min_gap 2 (not shorter), kept at 2.5."""
+    P = _line([1, 1, 1, 1, 1, -1, 1, 1, 1, 1, 1])
+    assert _pieces(trim_negative_runs(P, "kr", P.points[:, :2], 2.0)) == [[0, 1, 2, 3, 4, 5], [6, 7, 8, 9, 10]]
+    assert _pieces(trim_negative_runs(P, "kr", P.points[:, :2], 2.5)) == [list(range(11))]
+
+
+def test_a_short_positive_run_between_negative_ones_is_cut():
+    """kr >= 0 at x = 5 alone, between negative runs: 2 px between them, cut at min_gap 2.5 (nothing
+    left), kept at 1.5 (the piece x = 5 .. 6)."""
+    P = _line([-1, -1, -1, -1, -1, 1, -1, -1, -1, -1, -1])
+    assert _pieces(trim_negative_runs(P, "kr", P.points[:, :2], 2.5)) == []
+    assert _pieces(trim_negative_runs(P, "kr", P.points[:, :2], 1.5)) == [[5, 6]]
+
+
+def test_a_loop_keeps_a_short_negative_run_across_its_seam():
+    """A unit square loop (4 px round, its last point repeating its first) with kr < 0 at its first
+    point only: that run wraps round the seam, spans 2 px, and is filled at min_gap 2.5, so the loop
+    stays whole and closed; at min_gap 1.5 the loop opens there into one piece, from (1, 0) round to
+    the cut point (0, 0)."""
+    sq = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 0]], float)
+    P = Polylines(sq, np.array([0, 5], np.int64), {"kr": np.array([-1.0, 1, 1, 1, -1])}, np.array([True]))
+    whole = trim_negative_runs(P, "kr", sq[:, :2], 2.5)
+    assert len(whole) == 1 and whole.closed[0] and len(whole.points) == 5
+    opened = trim_negative_runs(P, "kr", sq[:, :2], 1.5)
+    assert len(opened) == 1 and not opened.closed[0]
+    np.testing.assert_array_equal(opened.points, sq[1:])
+
+
+def test_small_loops_go_open_lines_stay():
+    """Closed loops under the world or the pixel extent are dropped; an open line as small stays."""
+    tiny = np.array([[0, 0, 0], [0.4, 0, 0], [0.4, 0.4, 0], [0, 0, 0]], float)
+    big = tiny * 10
+    P = Polylines(np.vstack([tiny, big, tiny]), np.array([0, 4, 8, 12], np.int64), {},
+                  np.array([True, True, False]))
+    out = drop_small_loops(P, P.points[:, :2], min_extent=1.0, min_pixels=0.0)
+    assert out.closed.tolist() == [True, False] and len(out.points) == 8
+    out = drop_small_loops(P, P.points[:, :2] * 0.1, min_extent=0.0, min_pixels=1.0)  # big is 0.4 px
+    assert out.closed.tolist() == [False]
+
+
+def test_contour_keys_join_the_two_sides_of_every_crease_edge():
+    """On a cube every edge along its 12 sides is a crease, which splits the smooth surface: each of
+    those edges has two smooth edges, one per side. The contour keys give each mesh edge exactly one
+    key, shared by both faces of the edge."""
+    V, F = meshes.cube(1.0, 4)
+    mesh = lines3d.Mesh(V, F)
+    s = mesh.smooth_surface(45.0)
+    assert len(s.edges) > len(mesh.edges)  # the split is there
+    keys = mesh.contour_face_edges(45.0)
+    assert len(np.unique(keys)) == len(mesh.edges)
+    np.testing.assert_array_equal(np.unique(keys[mesh.face_edges == mesh.face_edges[0, 0]]).size, 1)
+    # one key per mesh edge, and one mesh edge per key
+    pairs = np.unique(np.c_[mesh.face_edges.reshape(-1), keys.reshape(-1)], axis=0)
+    assert len(pairs) == len(mesh.edges)
+
+
+def test_contour_normals_split_only_at_drawn_creases():
+    """An open box (a cube without its top face): its 8 creased sides form one open network, 8 units
+    long (28.2 mean edge lengths). At crease_min_length 8 it is drawn and the contour normals are the sector
+    normals; at 40 it is not, and every smooth copy of a vertex gets the vertex's one area-weighted
+    normal."""
+    V, F = meshes.cube(1.0, 4)
+    F = F[V[F].mean(axis=1)[:, 2] < 0.49]
+    mesh = lines3d.Mesh(V, F)
+    s = mesh.smooth_surface(45.0)
+    fe = mesh.feature_edges(45.0)
+    assert not fe.network_closed.any() and np.allclose(fe.network_length * mesh.mean_edge_length, 8.0)
+    assert len(s.vertices) > len(np.unique(F))  # the creases split the smooth surface
+    np.testing.assert_array_equal(mesh.contour_normals(45.0, 8.0), s.normals)
+    np.testing.assert_array_equal(mesh.contour_normals(45.0, 40.0), mesh.vertex_normals[s.parent])
+
+
+@pytest.mark.parametrize("gap, kept", [(0.5, [100.0]), (3.0, [100.0, 60.0])])
+def test_drop_doubles_draws_a_parallel_copy_once(gap, kept):
+    """Two horizontal contour strokes, 100 and 60 px long, the shorter over the middle of the longer:
+    0.5 px apart the shorter is drawn by the longer and goes; 3 px apart both stay. A crease and a
+    ridge at the same place are left alone (other kinds, and a kind outside DOUBLES_KINDS)."""
+    long_ = np.c_[np.linspace(0, 100, 101), np.zeros(101)]
+    short = np.c_[np.linspace(20, 80, 61), np.full(61, gap)]
+    S = Strokes.from_list([long_, short], kind="contours")
+    out = drop_doubles(S, 1.0)
+    assert sorted(out.lengths().round(6).tolist(), reverse=True) == kept
+    other = Strokes.from_list([long_, short, short], kind=["contours", "creases", "ridges"])
+    assert sorted(drop_doubles(other, 1.0).lengths().round(6).tolist()) == [60.0, 60.0, 100.0]
