@@ -161,6 +161,15 @@ class Camera:
         n = np.linalg.norm(v, axis=1, keepdims=True)
         return v / np.where(n > 0, n, 1.0)
 
+    def unproject(self, pixels, depth):
+        """World points (n, 3) at view depth ``depth`` (n,) behind the image points ``pixels`` (n, 2)."""
+        pixels = np.asarray(pixels, float).reshape(-1, 2)
+        depth = np.asarray(depth, float).reshape(-1)
+        x = pixels[:, 0] - 0.5 * self.width
+        y = 0.5 * self.height - pixels[:, 1]
+        s = depth / self.focal if self.perspective else np.full(len(depth), 1.0 / self.focal)
+        return self.eye + np.c_[x * s, y * s, depth] @ self.rotation
+
     def pixel_size(self, depth):
         """World length of one pixel at view depth ``depth`` (scalar or (n,))."""
         return np.asarray(depth, float) / self.focal if self.perspective else 1.0 / self.focal

@@ -63,6 +63,7 @@ def build_parser():
     from .drawing import OPTIONS, OUTPUT_FORMATS, kinds
     from .examples import NAMES
     from .plot import PRIORITY
+    from .strokes import PEN_WIDTH
     from .style import FITS, PAGE_SIZES, PRESETS
 
     p = _Parser(prog="lines3d", description="Line drawings of triangle meshes.")
@@ -120,8 +121,11 @@ def build_parser():
     s.add_argument("--dedupe-tolerance", type=float, default=1.0,
                    help="keep a line drawn by several kinds once, by the first of " + ",".join(PRIORITY)
                         + ", where they are this close (0: off)")
-    s.add_argument("--merge-tolerance", type=float, default=0.5,
-                   help="join strokes of a kind whose ends are this close")
+    s.add_argument("--doubles-tolerance", type=float, default=1.0,
+                   help="keep a line that one kind draws twice (parallel strands, seams, touching parts) once, "
+                        "where the two are this close and parallel (0: off)")
+    s.add_argument("--merge-tolerance", type=float, default=PEN_WIDTH,
+                   help="join strokes of a kind whose ends are this close (default: a 0.3 mm pen width)")
     s.add_argument("--merge-kinds", action="store_true",
                    help="one layer: join strokes across kinds too")
     s.add_argument("--simplify", type=float, default=0.1, help="Douglas-Peucker tolerance (0: off)")
@@ -200,7 +204,7 @@ def _output_options(args):
     args.style_obj = get_style(args.style)
     args.page_obj = None if args.page.strip().lower() == "image" else \
         get_page(args.page, args.orientation, args.margin, args.fit)
-    for name in ("dedupe_tolerance", "merge_tolerance", "simplify", "reversal_tolerance"):
+    for name in ("dedupe_tolerance", "doubles_tolerance", "merge_tolerance", "simplify", "reversal_tolerance"):
         _tolerance(getattr(args, name), "--" + name.replace("_", "-"), allow_none=False)
     if not 0 < args.png_scale <= 16:
         raise OptionError(f"--png-scale must be in (0, 16], got {args.png_scale!r}")
@@ -208,7 +212,8 @@ def _output_options(args):
 
 def _process_options(args) -> dict:
     """:func:`lines3d.plot.process` keywords from the command line (0 turns a step off)."""
-    return {"dedupe_tolerance": args.dedupe_tolerance or None, "merge_tolerance": args.merge_tolerance,
+    return {"dedupe_tolerance": args.dedupe_tolerance or None, "doubles_tolerance": args.doubles_tolerance or None,
+            "merge_tolerance": args.merge_tolerance,
             "merge_kinds": bool(args.merge_kinds), "min_length": args.min_length,
             "simplify_tolerance": args.simplify or None, "reversal_tolerance": args.reversal_tolerance or None,
             "order_strokes": not args.no_order}

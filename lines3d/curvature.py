@@ -378,6 +378,22 @@ def smooth_curvature(V, F, N, k1, k2, e1, e2, C, sigma, *, refit=False, corner_a
         ca = np.ascontiguousarray(corner_areas, dtype=np.float64)
     area = np.zeros(n)
     _vertex_areas(F, ca, area)
+    plan = _diffusion(V, F, area, sigma)
+    if plan is None:
+        return unchanged()
+    ptr, nbr, w, lam, steps = plan
+    k1, k2, e1, e2, Cs = _diffuse_tensors(ptr, nbr, w, lam, steps, N, k1, k2, e1, e2, C)
+    if refit:
+        C = curvature_derivative(V, F, N, k1, k2, e1, e2, corner_areas=ca)
+        Cs = _diffuse_tensors(ptr, nbr, w, lam, steps, N, k1, k2, e1, e2, C)[4]
+    return k1, k2, e1, e2, Cs
+
+
+def _diffusion(V, F, area, sigma):
+    """The Jacobi steps of :func:`smooth_curvature`'s Gaussian of width ``sigma`` (world units):
+    ``(ptr, nbr, w, lam, steps)`` (one-ring CSR, float32 weights and per-vertex step sizes, the step
+    count), or None when no vertex has a neighbour. ``area`` (n,) are the vertex areas."""
+    n = len(V)
     ptr, nbr = _adjacency(F, n)
     w = np.empty(len(nbr))
     step_var = np.empty(n)
@@ -385,15 +401,50 @@ def smooth_curvature(V, F, N, k1, k2, e1, e2, C, sigma, *, refit=False, corner_a
     target = 2.0 * sigma**2
     positive = step_var[step_var > 0]
     if not len(positive):
-        return unchanged()
+        return None
     steps = int(min(MAX_SMOOTHING_STEPS, np.ceil(target / np.percentile(positive, 25))))
     lam = np.clip(target / (steps * np.where(step_var > 0, step_var, np.inf)), 0.0, 1.0)
-    w, lam = w.astype(np.float32), lam.astype(np.float32)
-    k1, k2, e1, e2, Cs = _diffuse_tensors(ptr, nbr, w, lam, steps, N, k1, k2, e1, e2, C)
-    if refit:
-        C = curvature_derivative(V, F, N, k1, k2, e1, e2, corner_areas=ca)
-        Cs = _diffuse_tensors(ptr, nbr, w, lam, steps, N, k1, k2, e1, e2, C)[4]
-    return k1, k2, e1, e2, Cs
+    return ptr, nbr, w.astype(np.float32), lam.astype(np.float32), steps
+
+
+def smooth_normals(V, F, N, sigma):
+    """Unit vertex normals diffused by the Gaussian-like kernel of :func:`smooth_curvature`.
+
+    Parameters
+    ----------
+    V : (n, 3) float
+    F : (m, 3) int
+    N : (n, 3) float
+        Unit vertex normals.
+    sigma : float
+        Kernel standard deviation in world units, >= 0 (0 returns a copy).
+
+    Returns
+    -------
+    (n, 3) float
+        Unit normals; a vertex whose diffused normal vanishes keeps its own.
+    """
+    V, F, N = _check_mesh(V, F, N)
+    sigma = float(sigma)
+    if not np.isfinite(sigma) or sigma < 0:
+        raise OptionError(f"sigma must be a finite length >= 0, got {sigma}")
+    if sigma == 0 or len(F) == 0:
+        return np.array(N, dtype=np.float64)
+    _compile()
+    ca = np.empty(F.shape)
+    _corner_areas_kernel(V, F, ca)
+    area = np.zeros(len(V))
+    _vertex_areas(F, ca, area)
+    plan = _diffusion(V, F, area, sigma)
+    if plan is None:
+        return np.array(N, dtype=np.float64)
+    ptr, nbr, w, lam, steps = plan
+    X = _diffuse(ptr, nbr, w, lam, np.ascontiguousarray(N, dtype=np.float32), steps).astype(np.float64)
+    norm = np.linalg.norm(X, axis=1)
+    ok = norm > 1e-6
+    X[ok] /= norm[ok, None]
+    X[~ok] = N[~ok]
+    return X
 
 
 def _diffuse_tensors(ptr, nbr, w, lam, steps, N, k1, k2, e1, e2, C):

@@ -18,6 +18,8 @@ OPTIONS = {
                                "(scan noise; 0: keep all)"),
     "smoothing": (2.0, "smoothing width of the curvature tensor and its derivative, in mean edge lengths "
                        "(0: none)"),
+    "contour_smoothing": (0.0, "smoothing width of the normals that contours are found from, in pixels of the "
+                               "drawing (0: none): bumps smaller than that do not break the contours"),
     "sc_threshold": (0.01, "suggestive contours: keep tan(theta) D_w kr > t / fs^2 (DeCarlo 2004)"),
     "ridge_threshold": (0.1, "ridges and valleys: keep |k1| > t / fs (Ohtake 2004)"),
     "ar_threshold": (0.1, "apparent ridges: keep q1^2 > t / fs^2 (Judd 2007)"),
@@ -272,11 +274,7 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
     # the lines first, then the depth buffer: a first drawing reads the mesh's cached fields before
     # its first compiled kernel, while the CLI imports numba beside it (cli._import_numba_meanwhile)
     chained = {name: _chained(name, table[name], fields, mesh, opts) for name in names}
-    depth = None
-    if visibility:
-        from .visibility import DepthBuffer
-
-        depth = DepthBuffer.of_mesh(camera, mesh)
+    depth = fields.depth_buffer if visibility else None
     layers = {name: _layer(P, camera, depth, opts) for name, P in chained.items()}
     return Drawing(camera, layers, visibility, opts)
 

@@ -7,6 +7,8 @@ import numpy as np
 
 #: Suggestive contours fade in over tan(theta) D_w kr in [0, SC_FADE / fs^2] (DeCarlo et al. 2004).
 SC_FADE = 0.03
+#: The smoothing of the contour normals is rounded to a multiple of this many mean edge lengths.
+CONTOUR_SIGMA_STEP = 0.25
 
 
 class ViewFields:
@@ -53,10 +55,33 @@ class ViewFields:
         _, _, ndotv, kr = self._scalars
         c = self.curvature
         u, w2, ndotv_c = self.work("u", n), self.work("w2", n), self.work("contour_ndotv", n)
-        Nc = self.mesh.contour_normals(o["crease_angle"], o["crease_min_length"])
+        Nc = self.mesh.contour_normals(o["crease_angle"], o["crease_min_length"], self.contour_sigma)
         compiled()["_frame_fields"](s.vertices, s.normals, Nc, c.e1, c.e2, c.k1, c.k2, cam.eye, cam.forward,
                                     cam.perspective, ndotv, ndotv_c, u, w2, kr)
         return ndotv, u, w2, kr, ndotv_c
+
+    @cached_property
+    def contour_sigma(self):
+        """World width of the smoothing of the contour normals: ``contour_smoothing`` pixels at the
+        depth of the mesh's centre, rounded to a multiple of ``CONTOUR_SIGMA_STEP`` mean edge lengths
+        (so nearby views share one cached field); 0 under that step."""
+        px = self.options.get("contour_smoothing", 0.0)
+        if not px:
+            return 0.0
+        m, cam = self.mesh, self.camera
+        lo, hi = m.bounding_box
+        depth = float(cam.to_view(0.5 * (lo + hi)[None])[0, 2])
+        h = self.surface.mean_edge_length
+        size = px * float(cam.pixel_size(abs(depth) if cam.perspective else 1.0))
+        return CONTOUR_SIGMA_STEP * h * round(size / (CONTOUR_SIGMA_STEP * h)) if h > 0 else 0.0
+
+    @cached_property
+    def depth_buffer(self):
+        """The mesh's :class:`~lines3d.visibility.DepthBuffer` for this camera: the visibility of
+        every kind, and the footprint the silhouette is traced from (rendered once)."""
+        from .visibility import DepthBuffer
+
+        return DepthBuffer.of_mesh(self.camera, self.mesh)
 
     @property
     def ndotv(self):

@@ -496,9 +496,15 @@ class Mesh:
         return self.vertices if used.all() else self.vertices[used]
 
     @cached_property
+    def bounding_box(self):
+        """(lo (3,), hi (3,)): the bounding box of the referenced vertices."""
+        lo, hi = column_box(self.referenced_points)
+        return _frozen(lo), _frozen(hi)
+
+    @property
     def bounding_radius(self):
         """Half the diagonal of the bounding box of the referenced vertices."""
-        lo, hi = column_box(self.referenced_points)
+        lo, hi = self.bounding_box
         return float(0.5 * np.linalg.norm(hi - lo))
 
     # --- topology -----------------------------------------------------------------
@@ -675,19 +681,26 @@ class Mesh:
                          crease_angle=float(crease_angle))
         return d["offsets"], d["faces"]
 
-    def contour_normals(self, crease_angle, crease_min_length):
+    def contour_normals(self, crease_angle, crease_min_length, sigma=0.0):
         """(ns, 3) unit normals at the smooth vertices of :meth:`smooth_surface` for occluding
         contours: the sector normal where a vertex is on a drawn crease (:meth:`FeatureEdges.kept`),
-        else the vertex's whole area-weighted normal. A crease too short to draw (scan noise) then
-        does not cut the contour: both sides of its edges see the same n . v (cached)."""
-        key = ("contour_normals", float(crease_angle), float(crease_min_length))
+        else the vertex's whole area-weighted normal, diffused over the mesh by a Gaussian of width
+        ``sigma`` (world units; :func:`lines3d.curvature.smooth_normals`). A crease too short to draw
+        (scan noise) then does not cut the contour: both sides of its edges see the same n . v; and
+        bumps narrower than ``sigma`` do not ring it with loops (cached per ``sigma``)."""
+        key = ("contour_normals", float(crease_angle), float(crease_min_length), float(sigma))
         if key not in self._cache:
             s = self.smooth_surface(crease_angle)
             fe = self.feature_edges(crease_angle)
             on_drawn = np.zeros(len(self.vertices), bool)
             on_drawn[fe.crease_vertices[fe.kept(crease_min_length)].reshape(-1)] = True
             split = on_drawn[s.parent]
-            N = np.where(split[:, None], s.normals, self.vertex_normals[s.parent])
+            whole = self.vertex_normals
+            if sigma > 0:
+                from .curvature import smooth_normals
+
+                whole = smooth_normals(self.vertices, self.faces, whole, sigma)
+            N = np.where(split[:, None], s.normals, whole[s.parent])
             self._cache[key] = _frozen(N)
         return self._cache[key]
 

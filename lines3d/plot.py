@@ -12,9 +12,12 @@ Interface
     The whole pipeline, in this order (each step is also a function taking and returning Strokes):
 
     1. :func:`dedupe` (``dedupe_tolerance=1.0`` px, ``priority=PRIORITY``): a line drawn by two kinds
-       is kept once, by the kind first in ``priority``.
-    2. :func:`merge` (``merge_tolerance=0.5`` px, ``merge_kinds=False``): strokes of one kind whose ends
-       are that close are joined (reversed as needed); a stroke whose two ends meet becomes a loop.
+       is kept once, by the kind first in ``priority``; then :func:`drop_doubles`
+       (``doubles_tolerance=1.0`` px): a line one kind draws twice (parallel strands, seams, touching
+       parts) is kept once.
+    2. :func:`merge` (``merge_tolerance`` = a pen width, 0.3 mm = 1.13 px, ``merge_kinds=False``):
+       strokes of one kind whose ends are that close are joined (reversed as needed); a stroke whose
+       two ends meet becomes a loop.
     3. :func:`drop_short` (``min_length=3.0`` px, as :func:`lines3d.extract`).
     4. :func:`trim_reversals` (``reversal_tolerance=1.0`` px): where a stroke doubles back (contours at
        cusps), the part drawn twice is cut; then :func:`simplify` (``simplify_tolerance=0.1`` px,
@@ -45,11 +48,12 @@ import numpy as np
 
 from .chain import ranges, selected_ranges
 from .errors import OptionError, nonnegative
-from .strokes import subdivision
+from .strokes import PEN_WIDTH, subdivision
 
 #: Which kind keeps a line that several kinds draw: earlier in this tuple wins. Kinds not listed
 #: come after, in the order they appear.
-PRIORITY = ("contours", "boundaries", "creases", "suggestive_contours", "ridges", "valleys", "apparent_ridges")
+PRIORITY = ("silhouette", "contours", "creases", "boundaries", "suggestive_contours", "ridges", "valleys",
+            "apparent_ridges")
 #: The kinds whose near-coincident strokes :func:`drop_doubles` draws once: the lines along the
 #: mesh's edges and the contours (curvature lines keep theirs until their scale is chosen per drawing).
 DOUBLES_KINDS = ("contours", "creases", "boundaries")
@@ -57,6 +61,10 @@ DOUBLES_KINDS = ("contours", "creases", "boundaries")
 MERGED_KIND = "lines"
 #: Strokes shorter than this (px) count as "short" in :func:`stats`.
 SHORT = 2.0
+#: A coincident run (:func:`dedupe`) goes on while the lower stroke stays within this many times the
+#: tolerance of the higher one: strands that part slowly (a contour leaving the traced outline) are cut
+#: whole, not left as slivers beside it.
+LOOSE = 2.0
 #: Per-point attributes holding each point's world position (:meth:`Strokes.from_drawing`).
 WORLD = ("world_x", "world_y", "world_z")
 
@@ -538,6 +546,19 @@ def _short_runs(mask, seg, sid, tol):
     return np.cumsum(mark[:-1]) > 0
 
 
+def _runs_touching(mask, seed, sid):
+    """(n,) bool: the runs of True in ``mask`` (n,) (within one stroke, ``sid`` (n,)) that hold a
+    True of ``seed`` (n,), which ``mask`` must include."""
+    mask = mask | seed
+    if not seed.any():
+        return seed
+    start = mask & ~(np.r_[False, mask[:-1]] & np.r_[False, sid[1:] == sid[:-1]])
+    run = np.cumsum(start) - 1
+    hit = np.zeros(int(start.sum()), bool)
+    hit[run[seed]] = True
+    return mask & hit[np.maximum(run, 0)]
+
+
 def _in_layer_order(S: Strokes, parts) -> Strokes:
     """The strokes of ``parts`` (Strokes drawn from ``S``) grouped by layer, layers in the order of
     their first stroke in ``S``, each part's strokes in their order."""
@@ -603,12 +624,15 @@ def _remove_coincident(low: Strokes, L: _Samples, high: _Samples, tol, cos_max):
     hkind = codes.reshape(-1)[hid]
 
     X, TX = L.strokes.points, L.tangents
-    first = _first_alongside(X, TX, H.points, high.tangents, arc, total, is_open, tol, cos_max)
-    coin = first >= 0
+    first = _first_alongside(X, TX, H.points, high.tangents, arc, total, is_open, LOOSE * tol, cos_max, k=8)
+    strict = _first_alongside(X, TX, H.points, high.tangents, arc, total, is_open, tol, cos_max)
     # ignore coincident runs shorter than tol (a shallow crossing, a touch)
     sid = L.strokes.stroke_ids()
     seg = np.linalg.norm(np.diff(X, axis=0), axis=1)  # (n - 1,) sample spacing
+    coin = strict >= 0
     coin &= ~_short_runs(coin, seg, sid, tol)
+    # hysteresis: a coincident run goes on while the stroke stays within LOOSE tol alongside
+    coin = _runs_touching(first >= 0, coin, sid)
     gone = {}
     if coin.any():
         both = coin[:-1] & coin[1:] & (sid[1:] == sid[:-1])
@@ -1410,16 +1434,17 @@ def _kicks(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touched, tmp
 # --- the pipeline -------------------------------------------------------------------------------------
 
 
-def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolerance=0.5, merge_kinds=False,
-            min_length=3.0, doubles_tolerance=None, simplify_tolerance=0.1, reversal_tolerance=1.0, order_strokes=True, origin=(0.0, 0.0)):
+def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolerance=PEN_WIDTH, merge_kinds=False,
+            min_length=3.0, doubles_tolerance=1.0, simplify_tolerance=0.1, reversal_tolerance=1.0, order_strokes=True,
+            origin=(0.0, 0.0)):
     """Plotter-ready strokes: dedupe -> merge -> drop_short -> simplify -> order.
 
     Parameters (px unless said)
     ---------------------------
     dedupe_tolerance : float or None (None: skip), see :func:`dedupe`
-    doubles_tolerance : float or None (default None: skip), see :func:`drop_doubles` (after dedupe)
+    doubles_tolerance : float or None (None: skip), see :func:`drop_doubles` (after dedupe)
     priority : sequence of kind names, see :data:`PRIORITY`
-    merge_tolerance : float or None, see :func:`merge`
+    merge_tolerance : float or None, see :func:`merge` (default: a pen width, ``strokes.PEN_WIDTH``)
     merge_kinds : bool or str, one layer for all kinds
     min_length : float or None
     simplify_tolerance : float or None

@@ -487,7 +487,8 @@ def test_several_components_and_a_single_triangle(sphere):
 def test_flat_sheet_where_curvature_fields_are_zero_over_zero(direction):
     """A flat square (jittered within its plane, turned off the axes): k1 = k2 = 0 and kr = 0
     everywhere, so suggestive contours (kr = 0), ridges and apparent ridges are all 0/0 cases and
-    n.v is constant. Nothing may be drawn but the boundary, one closed loop of length 8."""
+    n.v is constant. Nothing may be drawn but the boundary, one closed loop of length 8, and the
+    outline of the sheet's footprint (silhouette), one closed loop."""
     V, F = meshes.height_field(lambda x, y: 0 * x, -1, 1, -1, 1, 12, 12)
     rng = np.random.default_rng(4)
     inner = np.all(np.abs(V[:, :2]) < 1 - 1e-9, axis=1)
@@ -496,8 +497,10 @@ def test_flat_sheet_where_curvature_fields_are_zero_over_zero(direction):
     U = V @ R.T
     d, _ = strict_extract((U, F), lines3d.Camera.fit((U, F), direction=np.array(direction) @ R.T, width=W, height=H))
     for kind in d.kinds:
-        if kind != "boundaries":
+        if kind not in ("boundaries", "silhouette"):
             assert d.polylines(kind) == [] and d.polylines(kind, hidden=True) == [], kind
+    s = d.lines("silhouette")
+    assert len(s) == 1 and s.closed[0] and not len(d.lines("silhouette", hidden=True))
     b = d.lines("boundaries")
     assert len(b) == 1 and b.closed[0] and abs(_length(d.polylines("boundaries")) - 8.0) < 1e-9
 
@@ -640,7 +643,7 @@ def test_svg_clips_lines_behind_the_eye_and_far_outside():
                     [-5, 0, -1], [5, 0, -1]])
     P = Polylines(pts, np.array([0, 3, 7, 9, 11]), {"strength": np.ones(len(pts))}, np.array([0, 1, 0, 0], bool))
     d = Drawing(c, {"contours": Layer(P, Polylines.empty(["strength"]))}, True, {})
-    raw = dict(dedupe_tolerance=None, merge_tolerance=None, min_length=0, simplify_tolerance=None,
+    raw = dict(dedupe_tolerance=None, doubles_tolerance=None, merge_tolerance=None, min_length=0, simplify_tolerance=None,
                order_strokes=False)  # the clipped polylines as they are (no plotter processing)
     root = ET.fromstring(d.svg(**raw))
     els = [(e.tag[len(SVG):], e.get("points")) for e in root.iter() if e.tag in (SVG + "polyline", SVG + "polygon")]

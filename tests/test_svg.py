@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import lines3d
-from lines3d.plot import PRIORITY
+from lines3d.plot import LOOSE, PRIORITY
 
 SVG = "{http://www.w3.org/2000/svg}"
 INK = "{http://www.inkscape.org/namespaces/inkscape}"
@@ -16,7 +16,7 @@ KINDS = ["contours", "creases", "boundaries"]
 W, H = 640, 480
 MM_PER_PX = 25.4 / 96
 #: process() options that turn every step off: the SVG then holds the drawing's polylines as they are
-RAW = dict(dedupe_tolerance=None, merge_tolerance=None, min_length=0, simplify_tolerance=None, reversal_tolerance=None,
+RAW = dict(dedupe_tolerance=None, doubles_tolerance=None, merge_tolerance=None, min_length=0, simplify_tolerance=None, reversal_tolerance=None,
            order_strokes=False)
 
 
@@ -161,12 +161,14 @@ def test_raw_coordinates_are_the_projected_polylines(drawing):
     assert compared > 100
 
 
-def test_processed_strokes_stay_on_the_lines_and_cover_them(drawing):
+@pytest.mark.parametrize("doubles", [None, 1.0], ids=["no-doubles-step", "default"])
+def test_processed_strokes_stay_on_the_lines_and_cover_them(drawing, doubles):
     """Default processing: every SVG vertex lies on its kind's projected polylines (within the 0.005 px
     rounding), and every polyline point is within the simplification tolerance (0.1 px) of the SVG
     strokes of its kind, or within 1 px of them where a stroke doubled back (trim_reversals), or
-    (dedupe) near a higher-priority kind's."""
-    root = ET.fromstring(drawing.svg())
+    (dedupe) near a higher-priority kind's. With the doubles step (drop_doubles, 1 px) a point may also
+    be replaced by a parallel stroke of its kind within 1 px."""
+    root = ET.fromstring(drawing.svg(doubles_tolerance=doubles))
     by_label = {g.get(INK + "label"): [parse_points(e) for e in elements(g)] for g in layers(root)}
     cam = drawing.camera
     for kind in KINDS:
@@ -182,13 +184,17 @@ def test_processed_strokes_stay_on_the_lines_and_cover_them(drawing):
         near_own = own <= 1.0 + 0.0075
         higher = [k for k in PRIORITY[:PRIORITY.index(kind)] if k in by_label]
         gap = segment_distance(pts, [s for k in higher for s in by_label[k]])
-        # a line coincident with a higher kind's is drawn once, by that kind; what is left of it shorter
-        # than min_length (3 px) is dropped, so it lies within 1 + 3 px of the higher kind's line
-        assert np.all(near_own | (gap <= 1.0 + 3.0)), f"{kind}: {np.sum(~near_own & (gap > 4))} points not drawn"
-        assert np.mean(near_own | (gap <= 1.0 + 0.0075)) >= 0.98, kind
-        assert np.mean((own <= 0.1 + 0.0075) | (gap <= 1.0 + 0.0075)) >= 0.97, kind
+        # a line coincident with a higher kind's is drawn once, by that kind: removed where within 1 px and
+        # on while within LOOSE px alongside (dedupe's hysteresis); a line the kind draws twice is drawn
+        # once (drop_doubles, 1 px); what is left of a cut line shorter than min_length (3 px) is dropped
+        loose = LOOSE * 1.0
+        assert np.all((own <= 1.0 + 3.0) | (gap <= loose + 3.0)), f"{kind}: {np.sum((own > 4) & (gap > 4))} points not drawn"
+        assert np.mean(near_own | (gap <= loose + 0.0075)) >= 0.98, kind
+        if doubles is None:
+            assert np.mean((own <= 0.1 + 0.0075) | (gap <= loose + 0.0075)) >= 0.97, kind
         if kind == "contours":
-            assert near_own.all(), "the first kind in the priority keeps all of its lines"
+            assert np.mean(near_own) >= (1.0 if doubles is None else 0.995), \
+                "the first kind in the priority keeps its lines, each once"
 
 
 def test_jupyter_repr_is_the_default_svg(drawing):

@@ -116,3 +116,54 @@ def test_drop_doubles_draws_a_parallel_copy_once(gap, kept):
     assert sorted(out.lengths().round(6).tolist(), reverse=True) == kept
     other = Strokes.from_list([long_, short, short], kind=["contours", "creases", "ridges"])
     assert sorted(drop_doubles(other, 1.0).lengths().round(6).tolist()) == [60.0, 60.0, 100.0]
+
+
+# --- contour normals smoothed at the drawing's scale ---------------------------------------------------------
+@pytest.fixture(scope="module")
+def bumpy_sphere():
+    """A unit sphere (h = mean edge length) with radial bumps 0.4 h high and 5 h in wavelength."""
+    V, F = meshes.sphere(1.0, 5)
+    h = meshes.mean_edge_length(V, F)
+    n = V / np.linalg.norm(V, axis=1, keepdims=True)
+    k = 2 * np.pi / (5 * h)
+    bump = 0.4 * h * np.sin(k * n[:, 0]) * np.sin(k * n[:, 1]) * np.sin(k * n[:, 2])
+    return lines3d.Mesh(n * (1 + bump[:, None]), F), h
+
+
+def test_smoothed_contour_normals_give_one_loop_round_the_bumps(bumpy_sphere):
+    """Without smoothing, the n.v zero set rings the bumps near the rim with small loops (>= 10 pieces).
+    With the normals smoothed over half a wavelength (contour_smoothing in px), it is ONE closed loop
+    whose length is the exact rim circle's 2 pi sqrt(1 - 1/d^2) (d: the eye's distance) within 2 %,
+    lying on the bumpy surface (within its 0.4 h of the unit sphere)."""
+    mesh, h = bumpy_sphere
+    cam = lines3d.Camera.fit(mesh, direction=(0.4, 0.3, 1.0), width=800, height=600)
+    d = np.linalg.norm(cam.eye)
+    px = float(cam.pixel_size(d))
+    raw = lines3d.extract(mesh, cam, visibility=False, lines=["contours"]).lines("contours")
+    assert len(raw) >= 10, len(raw)
+    out = lines3d.extract(mesh, cam, visibility=False, lines=["contours"], contour_smoothing=2.5 * h / px)
+    L = out.lines("contours")
+    exact = 2 * np.pi * np.sqrt(1 - 1 / d ** 2)
+    assert len(L) == 1 and L.closed.all(), len(L)
+    assert abs(L.lengths()[0] / exact - 1) <= 0.02, (L.lengths()[0], exact)
+    assert np.abs(np.linalg.norm(L.points, axis=1) - 1).max() <= 0.4 * h + 1e-9
+
+
+def test_contour_smoothing_is_rounded_to_steps_of_the_edge_length(bumpy_sphere):
+    """The width in px becomes a world width at the mesh's depth, rounded to 0.25 h: under 0.125 h it is
+    0 (the unsmoothed field itself), and two widths in one step give the same cached normals."""
+    from lines3d.drawing import DEFAULTS
+    from lines3d.fields import CONTOUR_SIGMA_STEP, ViewFields
+
+    mesh, h = bumpy_sphere
+    cam = lines3d.Camera.fit(mesh, direction=(0.4, 0.3, 1.0), width=800, height=600)
+    hs = mesh.smooth_surface(45.0).mean_edge_length
+    lo, hi = mesh.bounding_box
+    px = float(cam.pixel_size(cam.to_view(0.5 * (lo + hi)[None])[0, 2]))  # a pixel at the mesh's centre
+
+    def sigma(width_px):
+        return ViewFields(mesh, cam, dict(DEFAULTS, contour_smoothing=width_px)).contour_sigma
+
+    assert sigma(0.0) == 0.0 and sigma(0.1 * hs / px) == 0.0
+    assert sigma(1.0 * hs / px) == pytest.approx(1.0 * hs) and sigma(1.1 * hs / px) == pytest.approx(1.0 * hs)
+    assert sigma(1.2 * hs / px) == pytest.approx(1.25 * hs) and CONTOUR_SIGMA_STEP == 0.25

@@ -17,6 +17,7 @@ from typing import Callable, NamedTuple
 from .contours import contours
 from .curvature_lines import apparent_ridges, ridges, suggestive_contours, valleys
 from .edges import boundaries, creases
+from .silhouette import silhouette
 
 
 class Kind(NamedTuple):
@@ -31,6 +32,8 @@ class Kind(NamedTuple):
 _RIDGE_OPTIONS = ("crease_angle", "smoothing", "ridge_threshold")  # the curvature, then the threshold
 
 KINDS = {
+    "silhouette": Kind(silhouette, "the outline of the mesh's footprint in the image: one closed line per outline",
+                       True),
     "contours": Kind(contours, "occluding contours: the zero set of n.v where kr >= 0, plus silhouette creases",
                      True, trim="kr", min_loop=2.0),
     "suggestive_contours": Kind(suggestive_contours, "kr = 0 where D_w kr > 0: almost-contours (DeCarlo 2003)",
