@@ -311,13 +311,19 @@ TRIM_GAP = 2.0
 def _refined(P: Polylines, kind, fields) -> Polylines:
     """A view-dependent kind's chained lines, cut where its ``trim`` attribute is negative over a
     visible stretch, without the loops too small to draw (see :mod:`lines3d.lines`)."""
+    crease = P.attrs.get("crease")
+    if crease is not None:  # read here, and not drawn
+        P = Polylines(P.points, P.offsets, {k: v for k, v in P.attrs.items() if k != "crease"}, P.closed)
     if kind.trim is None or not len(P):
         return P
     from .strokes import PEN_WIDTH, drop_small_loops, project, trim_negative_runs
 
+    if crease is not None:  # the trim drops its attribute, and keeps the others with their points
+        P.attrs["crease"] = crease
     P = trim_negative_runs(P, kind.trim, project(fields.camera, P.points)[0], TRIM_GAP)
+    exempt = P.attrs.pop("crease", None)
     return drop_small_loops(P, project(fields.camera, P.points)[0], kind.min_loop * fields.surface.mean_edge_length,
-                            PEN_WIDTH)
+                            PEN_WIDTH, None if exempt is None else exempt > 0)
 
 
 class _OnlyOptions(dict):
@@ -334,7 +340,7 @@ class _OnlyOptions(dict):
 
 def _layer(P: Polylines, camera, depth, opts) -> Layer:
     from .chain import selected_ranges
-    from .strokes import densify, project, run_pieces
+    from .strokes import densify, project, refine_changes, run_pieces
 
     if not len(P):
         empty = dict(P.attrs, depth=np.zeros(0))
@@ -345,7 +351,11 @@ def _layer(P: Polylines, camera, depth, opts) -> Layer:
     if depth is None:  # everything counts as visible, except what lies behind the eye
         label = z > 0 if camera.perspective else np.ones(len(z), bool)
     else:
-        label = depth.visible(P.points)
+        # where visibility changes between two samples, find the change to a tenth of a sample step:
+        # a line that goes behind another ends on it, not up to a step before or after
+        P, label = refine_changes(P, depth.visible(P.points), depth.visible)
+        pixels, z = project(camera, P.points)
+        P = Polylines(P.points, P.offsets, dict(P.attrs, depth=z), P.closed)
     # the pieces as point indices, gathered once, into the visible and the hidden layer
     take, offsets, label, closed = run_pieces(P, label)
     keep = label.copy() if depth is None else np.ones(len(label), bool)  # without a depth buffer, no hidden

@@ -704,19 +704,27 @@ class Mesh:
             self._cache[key] = _frozen(N)
         return self._cache[key]
 
-    def contour_face_edges(self, crease_angle):
+    def contour_face_edges(self, crease_angle, crease_min_length):
         """(m, 3) join keys of the sides of :meth:`smooth_surface`'s faces for occluding contours: the
-        smooth edge id, except that the two sides of an edge split by a crease share the smaller id
-        (so the crossings there chain, see :meth:`contour_normals`). Cached; needs no edge topology
-        of the mesh itself."""
-        key = ("contour_face_edges", float(crease_angle))
+        smooth edge id, except that the two sides of an edge split by a crease too short to draw
+        (:meth:`FeatureEdges.kept`) share the smaller id (so the crossings there chain, see
+        :meth:`contour_normals`). Along a drawn crease each side keeps its own: the contour of each
+        side ends there, on the crease contour between them. Cached; needs no edge topology of the
+        mesh itself."""
+        key = ("contour_face_edges", float(crease_angle), float(crease_min_length))
         if key not in self._cache:
             s = self.smooth_surface(crease_angle)
             keys = np.arange(len(s.edges), dtype=np.int64)
             split = (np.bincount(s.parent, minlength=len(self.vertices)) > 1)[s.parent]
             near = np.flatnonzero(split[s.edges].any(axis=1))
             if len(near):
+                n = np.int64(len(self.vertices))
                 pairs = np.sort(s.parent[s.edges[near]], axis=1)
+                fe = self.feature_edges(crease_angle)
+                drawn = np.sort(fe.crease_vertices[fe.kept(crease_min_length)], axis=1)
+                near = near[~np.isin(pairs[:, 0] * n + pairs[:, 1], drawn[:, 0] * n + drawn[:, 1])]
+                pairs = np.sort(s.parent[s.edges[near]], axis=1)
+            if len(near):
                 _, group = np.unique(pairs, axis=0, return_inverse=True)
                 group = group.reshape(-1)
                 first = np.full(group.max() + 1, np.iinfo(np.int64).max)

@@ -61,9 +61,10 @@ DOUBLES_KINDS = ("contours", "creases", "boundaries")
 MERGED_KIND = "lines"
 #: Strokes shorter than this (px) count as "short" in :func:`stats`.
 SHORT = 2.0
-#: A coincident run (:func:`dedupe`) goes on while the lower stroke stays within this many times the
-#: tolerance of the higher one: strands that part slowly (a contour leaving the traced outline) are cut
-#: whole, not left as slivers beside it.
+#: What :func:`dedupe` leaves of a stroke between its coincident runs goes too where it lies all along
+#: within this many times the tolerance of the higher strokes: strands that part slowly from the line
+#: they double (a contour beside the traced outline) leave no slivers, while a stroke that leaves the
+#: line at a junction still ends within the tolerance of it.
 LOOSE = 2.0
 #: Per-point attributes holding each point's world position (:meth:`Strokes.from_drawing`).
 WORLD = ("world_x", "world_y", "world_z")
@@ -546,17 +547,19 @@ def _short_runs(mask, seg, sid, tol):
     return np.cumsum(mark[:-1]) > 0
 
 
-def _runs_touching(mask, seed, sid):
-    """(n,) bool: the runs of True in ``mask`` (n,) (within one stroke, ``sid`` (n,)) that hold a
-    True of ``seed`` (n,), which ``mask`` must include."""
-    mask = mask | seed
-    if not seed.any():
-        return seed
-    start = mask & ~(np.r_[False, mask[:-1]] & np.r_[False, sid[1:] == sid[:-1]])
+def _sliver_runs(keep, loose, sid):
+    """(n,) bool: the points of the runs of True in ``keep`` (n,) (within one stroke, ``sid`` (n,))
+    that are True in ``loose`` (n,) throughout."""
+    start = keep & ~(np.r_[False, keep[:-1]] & np.r_[False, sid[1:] == sid[:-1]])
     run = np.cumsum(start) - 1
-    hit = np.zeros(int(start.sum()), bool)
-    hit[run[seed]] = True
-    return mask & hit[np.maximum(run, 0)]
+    if not start.any():
+        return np.zeros(len(keep), bool)
+    idx = np.maximum(run[keep], 0)
+    count = np.bincount(idx, minlength=int(start.sum()))
+    inside = np.bincount(idx, loose[keep], minlength=int(start.sum()))
+    out = np.zeros(len(keep), bool)
+    out[keep] = (inside == count)[idx]
+    return out
 
 
 def _in_layer_order(S: Strokes, parts) -> Strokes:
@@ -631,8 +634,6 @@ def _remove_coincident(low: Strokes, L: _Samples, high: _Samples, tol, cos_max):
     seg = np.linalg.norm(np.diff(X, axis=0), axis=1)  # (n - 1,) sample spacing
     coin = strict >= 0
     coin &= ~_short_runs(coin, seg, sid, tol)
-    # hysteresis: a coincident run goes on while the stroke stays within LOOSE tol alongside
-    coin = _runs_touching(first >= 0, coin, sid)
     gone = {}
     if coin.any():
         both = coin[:-1] & coin[1:] & (sid[1:] == sid[:-1])
@@ -643,8 +644,11 @@ def _remove_coincident(low: Strokes, L: _Samples, high: _Samples, tol, cos_max):
     touched = np.bincount(sid[coin], minlength=len(low)) > 0 if coin.any() else np.zeros(len(low), bool)
     if not touched.any():
         return low, gone, L
-    cut = _runs(L.strokes.select(touched), ~coin[np.repeat(touched, L.strokes.counts)], extend=True)
-    cut = cut.select(cut.lengths() >= tol)  # slivers left at the ends of a coincidence
+    # slivers left beside a coincidence go too: pieces shorter than tol, and pieces lying all along
+    # within LOOSE tol of the higher strokes (a strand that parts slowly from the line it doubles)
+    keep = ~coin & ~_sliver_runs(~coin, first >= 0, sid)
+    cut = _runs(L.strokes.select(touched), keep[np.repeat(touched, L.strokes.counts)], extend=True)
+    cut = cut.select(cut.lengths() >= tol)
     kept = _Samples.concatenate([L.select(~touched), _Samples.of(_densify(cut, tol / 4))])
     return Strokes.concatenate([low.select(~touched), cut], size=low.size), gone, kept
 

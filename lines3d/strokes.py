@@ -110,6 +110,44 @@ def run_pieces(P: Polylines, label, min_run=2):
     return take, out_offsets, lab, out_closed
 
 
+def refine_changes(P: Polylines, label, test, min_run=2, iterations=4):
+    """Insert a point where the per-point ``label`` changes along a polyline, found by bisection.
+
+    The labels are first cleaned of flicker as :func:`run_pieces` does (runs shorter than
+    ``min_run`` flipped). Between two consecutive points whose labels differ, ``iterations`` halvings
+    of the segment with ``test`` ((k, 3) world points -> (k,) bool labels) locate the change within
+    1 / 2**iterations of the segment; a point there (attributes interpolated) is inserted with the
+    label of the side after it, so the pieces of :func:`run_pieces` then end and start exactly there.
+
+    Returns ``(Polylines, label (N',) bool)``.
+    """
+    label = np.asarray(label, bool)
+    n = len(P.points)
+    if n < 2:
+        return P, label
+    take, offsets, lab, _ = run_pieces(P, label, min_run)
+    clean = label.copy()
+    clean[take] = np.repeat(lab, np.diff(offsets))
+    clean[take[offsets[:-1]]] = lab  # a piece's first point is its own (its last one is the next run's)
+    same = _pair_mask(P)
+    i = np.flatnonzero(same & (clean[:-1] != clean[1:]))
+    if not len(i):
+        return P, clean
+    a, b = P.points[i], P.points[i + 1]
+    lo, hi = np.zeros(len(i)), np.ones(len(i))
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        as_before = test(a + mid[:, None] * (b - a)) == clean[i]
+        lo, hi = np.where(as_before, mid, lo), np.where(as_before, hi, mid)
+    t = hi[:, None]
+    order = np.argsort(np.r_[np.arange(n, dtype=float), i + 0.5], kind="stable")
+    points = np.concatenate([P.points, a + t * (b - a)])[order]
+    attrs = {k: np.concatenate([v, v[i] + t[:, 0] * (v[i + 1] - v[i])])[order] for k, v in P.attrs.items()}
+    # each polyline gains the points inserted inside it
+    shift = np.searchsorted(i, P.offsets, side="left")
+    return Polylines(points, P.offsets + shift, attrs, P.closed.copy()), np.concatenate([clean, clean[i + 1]])[order]
+
+
 #: One plotter pen, 0.3 mm, in CSS pixels (96 per inch): the width below which a gap or a loop
 #: of a drawing at its own size cannot be seen.
 PEN_WIDTH = 0.3 * 96.0 / 25.4
@@ -144,20 +182,24 @@ def trim_negative_runs(P: Polylines, name, pixels, min_gap):
     return P.take(take[points], piece_offsets, closed[idx])
 
 
-def drop_small_loops(P: Polylines, pixels, min_extent, min_pixels):
+def drop_small_loops(P: Polylines, pixels, min_extent, min_pixels, exempt=None):
     """Drop the closed polylines whose world extent (largest side of their bounding box) is below
-    ``min_extent`` or whose image extent (``pixels`` (N, 2) of ``P.points``) is below
-    ``min_pixels``. Returns the new Polylines."""
+    ``min_extent``, unless one of their points is ``exempt`` ((N,) bool: a loop bounded by a drawn
+    crease, such as a small hole's rim, is resolved by the crease itself), or whose image extent
+    (``pixels`` (N, 2) of ``P.points``) is below ``min_pixels``. Returns the new Polylines."""
     if not len(P) or not P.closed.any():
         return P
     starts = P.offsets[:-1]
     nonempty = np.diff(P.offsets) > 0
     keep = np.ones(len(P), bool)
     idx = np.flatnonzero(P.closed & nonempty)
-    for values, limit in ((P.points, min_extent), (pixels, min_pixels)):
+    spared = np.zeros(len(P), bool)
+    if exempt is not None and len(idx):
+        spared[nonempty] = np.maximum.reduceat(np.asarray(exempt, bool), starts[nonempty])
+    for values, limit, spare in ((P.points, min_extent, spared), (pixels, min_pixels, np.zeros(len(P), bool))):
         hi = np.maximum.reduceat(values, starts[nonempty], axis=0)
         lo = np.minimum.reduceat(values, starts[nonempty], axis=0)
         extent = np.zeros(len(P))
         extent[nonempty] = (hi - lo).max(axis=1)
-        keep[idx] &= extent[idx] >= limit
+        keep[idx] &= (extent[idx] >= limit) | spare[idx]
     return P.select(keep)

@@ -347,9 +347,7 @@ def bunny():
     return mesh, cam
 
 
-@pytest.mark.parametrize("kinds", ["four", "seven", pytest.param("all", marks=pytest.mark.xfail(
-    strict=True, reason="issue 20, open: with the silhouette kind too, the one-layer travel is 0.332 (0.308 "
-                        "without it): its closed outline cannot be drawn piecewise between the other lines"))])
+@pytest.mark.parametrize("kinds", ["four", "seven", "all"])
 def test_bunny_plotting_targets(bunny, kinds):
     mesh, cam = bunny
     names = {"four": KINDS4, "all": list(lines3d.kinds()),

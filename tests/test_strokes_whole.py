@@ -367,8 +367,7 @@ def cylinder():
     return np.asarray(c.vertices) @ rot.T, np.asarray(c.faces), rot @ np.array([0.9, 0.3, 0.8])
 
 
-@pytest.mark.parametrize("case", ["cube", pytest.param("cylinder", marks=pytest.mark.xfail(
-    strict=True, reason="issue 20, open: ends are not yet bridged; rulings stop up to 2.7 px short of the rims"))])
+@pytest.mark.parametrize("case", ["cube", "cylinder"])
 def test_stroke_ends_stop_on_the_line_they_meet(cube, cylinder, case):
     """Every line of these drawings ends on another one: the cube's 3 creases end at the outline's corners
     (and at the corner they share); the capped cylinder's visible rim (crease in front, contour behind)

@@ -61,31 +61,42 @@ def test_a_loop_keeps_a_short_negative_run_across_its_seam():
 
 
 def test_small_loops_go_open_lines_stay():
-    """Closed loops under the world or the pixel extent are dropped; an open line as small stays."""
+    """Closed loops under the world or the pixel extent are dropped, unless exempt (bounded by a drawn
+    crease) for the world extent; an open line as small stays."""
     tiny = np.array([[0, 0, 0], [0.4, 0, 0], [0.4, 0.4, 0], [0, 0, 0]], float)
     big = tiny * 10
     P = Polylines(np.vstack([tiny, big, tiny]), np.array([0, 4, 8, 12], np.int64), {},
                   np.array([True, True, False]))
     out = drop_small_loops(P, P.points[:, :2], min_extent=1.0, min_pixels=0.0)
     assert out.closed.tolist() == [True, False] and len(out.points) == 8
-    out = drop_small_loops(P, P.points[:, :2] * 0.1, min_extent=0.0, min_pixels=1.0)  # big is 0.4 px
+    exempt = np.zeros(12, bool)
+    exempt[2] = True  # a point of the tiny loop
+    out = drop_small_loops(P, P.points[:, :2], min_extent=1.0, min_pixels=0.0, exempt=exempt)
+    assert out.closed.tolist() == [True, True, False]
+    out = drop_small_loops(P, P.points[:, :2] * 0.1, min_extent=0.0, min_pixels=1.0, exempt=exempt)  # big: 0.4 px
     assert out.closed.tolist() == [False]
 
 
-def test_contour_keys_join_the_two_sides_of_every_crease_edge():
-    """On a cube every edge along its 12 sides is a crease, which splits the smooth surface: each of
-    those edges has two smooth edges, one per side. The contour keys give each mesh edge exactly one
-    key, shared by both faces of the edge."""
+def test_contour_keys_join_the_two_sides_of_every_crease_edge_not_drawn():
+    """An open box (a cube without its top face, 4 x 4 quads a side): every edge along its 8 sides is a
+    crease, which splits the smooth surface, and they form one open network 8 units long. Where that
+    network is not drawn (crease_min_length 40), the contour keys give each mesh edge exactly one key,
+    shared by both faces of the edge; where it is drawn (8), each side of a crease keeps its own key."""
     V, F = meshes.cube(1.0, 4)
+    F = F[V[F].mean(axis=1)[:, 2] < 0.49]
     mesh = lines3d.Mesh(V, F)
     s = mesh.smooth_surface(45.0)
     assert len(s.edges) > len(mesh.edges)  # the split is there
-    keys = mesh.contour_face_edges(45.0)
-    assert len(np.unique(keys)) == len(mesh.edges)
-    np.testing.assert_array_equal(np.unique(keys[mesh.face_edges == mesh.face_edges[0, 0]]).size, 1)
-    # one key per mesh edge, and one mesh edge per key
-    pairs = np.unique(np.c_[mesh.face_edges.reshape(-1), keys.reshape(-1)], axis=0)
-    assert len(pairs) == len(mesh.edges)
+    fe = mesh.feature_edges(45.0)
+    assert not fe.kept(40.0).any() and fe.kept(8.0).all()
+    for min_length, per_crease in ((40.0, 1), (8.0, 2)):
+        keys = mesh.contour_face_edges(45.0, min_length)
+        pairs = np.unique(np.c_[mesh.face_edges.reshape(-1), keys.reshape(-1)], axis=0)
+        per_edge = np.bincount(pairs[:, 0], minlength=len(mesh.edges))
+        want = np.ones(len(mesh.edges), np.int64)
+        want[fe.crease[mesh.edge_face_count[fe.crease] == 2]] = per_crease
+        np.testing.assert_array_equal(per_edge, want)
+        assert len(np.unique(pairs[:, 1])) == len(pairs)  # and each key belongs to one mesh edge
 
 
 def test_contour_normals_split_only_at_drawn_creases():
@@ -167,3 +178,26 @@ def test_contour_smoothing_is_rounded_to_steps_of_the_edge_length(bumpy_sphere):
     assert sigma(0.0) == 0.0 and sigma(0.1 * hs / px) == 0.0
     assert sigma(1.0 * hs / px) == pytest.approx(1.0 * hs) and sigma(1.1 * hs / px) == pytest.approx(1.0 * hs)
     assert sigma(1.2 * hs / px) == pytest.approx(1.25 * hs) and CONTOUR_SIGMA_STEP == 0.25
+
+
+def test_a_capped_cylinder_has_one_closed_contour_through_its_rims():
+    """A capped cylinder seen from above and in front: the contour is ONE closed stroke, the two side
+    rulings joined by the front half of the bottom rim and the back half of the top rim (crease
+    contours, where the side's interpolated n.v and the cap's differ in sign). The crease contour meets
+    each ruling where the side's n.v vanishes on the rim edge, the very point the ruling ends at, so
+    nothing is left between them: no gap, no overshoot (exact join, one polyline)."""
+    import trimesh
+
+    c = trimesh.creation.cylinder(radius=1.0, height=2.0, sections=64)
+    mesh = lines3d.Mesh(np.asarray(c.vertices), np.asarray(c.faces))
+    cam = lines3d.Camera.fit(mesh, direction=(0.9, 0.8, 0.3), width=800, height=600)
+    d = lines3d.extract(mesh, cam, visibility=False, lines=["contours"])
+    L = d.lines("contours")
+    assert len(L) == 1 and L.closed.all(), (len(L), L.closed)
+    # the loop: two rulings (x^2 + y^2 = 1, |z| < 1) and two half rims (|z| = 1)
+    P = L.points
+    r = np.hypot(P[:, 0], P[:, 1])
+    ruling = (r >= np.cos(np.pi / 64) - 1e-9) & (np.abs(P[:, 2]) < 1 - 1e-9)  # on the 64-gon's sides
+    rim = np.abs(np.abs(P[:, 2]) - 1) < 1e-9
+    assert np.all(ruling | rim) and np.all(r <= 1 + 1e-9)
+    assert ruling.any() and (P[rim, 2] > 0).any() and (P[rim, 2] < 0).any()

@@ -9,8 +9,8 @@ memory and on disk, and its function may read no other (:func:`lines3d.drawing._
 
 A kind may also name a per-point attribute ``trim``: the chained lines are cut where it is negative
 over a visible stretch (hysteresis, :func:`lines3d.strokes.trim_negative_runs`), and its closed
-loops too small to be resolved (below ``min_loop`` mean edge lengths on the surface, or a pen
-width in the image) are dropped.
+loops too small to be resolved (below ``min_loop`` mean edge lengths on the surface, unless a point
+has a positive ``crease`` attribute, or under a pen width in the image) are dropped.
 """
 from typing import Callable, NamedTuple
 
