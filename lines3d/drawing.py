@@ -291,18 +291,27 @@ def _chained(name, kind, fields, mesh, opts) -> Polylines:
     cache when it has one (ridges and valleys of a 1M-face mesh: 0.1 s of a cached CLI run), keyed by
     the options they depend on (``kind.options``), which are all their function may read."""
     if kind.view_dependent:
-        return _refined(chain(kind.function(fields)), kind, fields)
+        return _refined(_strong(chain(kind.function(fields)), kind, fields.options), kind, fields)
     from .diskcache import sources_hash
 
     def compute():
         every, fields.options = fields.options, _OnlyOptions(fields.options, kind.options, name)
         try:
-            return chain(kind.function(fields))
+            return _strong(chain(kind.function(fields)), kind, fields.options)
         finally:
             fields.options = every
 
     return mesh._kept(f"polylines {name}", Polylines.from_arrays, compute, code=sources_hash(_LINE_SOURCES),
                       **{k: opts[k] for k in kind.options})
+
+
+def _strong(P: Polylines, kind, options) -> Polylines:
+    """The chained lines of a kind with hysteresis (``kind.strong``) that reach its strong strength."""
+    if kind.strong is None:
+        return P
+    from .lines.curvature_lines import keep_strong
+
+    return keep_strong(P, kind.strong(options))
 
 
 #: A negative run of a kind's ``trim`` attribute is cut only where it is at least this long (px);

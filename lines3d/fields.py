@@ -103,16 +103,19 @@ class ViewFields:
         tan(theta) D_w kr = num / den with D_w kr = C(w, w, w) - 2 tau_r^2 cot(theta) for unit
         tangent w and geodesic torsion tau_r = (k2 - k1) u w2 / sin^2(theta); den = cos(theta)
         sin^2(theta) > 0 on front faces, so num = C(w~, w~, w~) - 2 tau_r^2 sin^2(theta) cos(theta)
-        with the unnormalized w~ = (u, w2). test = num - den * sc_threshold / fs^2 (> 0 where the
-        test holds); strength = num / (num + den * SC_FADE / fs^2), in [0, 1].
+        with the unnormalized w~ = (u, w2). test = num - den * T (> 0 where the test holds) with the
+        hysteresis' low threshold T = HYSTERESIS * sc_threshold / fs^2
+        (:mod:`lines3d.lines.curvature_lines`); strength = num / (num + den * SC_FADE / fs^2), in [0, 1].
         """
         from .kernels import compiled
+        from .lines.curvature_lines import HYSTERESIS
 
         u, w2 = self.frame_view
         c = self.curvature
         fs2 = c.feature_size ** 2
         strength, test = self._scalars[0], self._scalars[1]
-        compiled()["_sc_fields"](c.k1, c.k2, c.C, u, w2, self.ndotv, self.options["sc_threshold"] / fs2,
+        compiled()["_sc_fields"](c.k1, c.k2, c.C, u, w2, self.ndotv,
+                                 HYSTERESIS * self.options["sc_threshold"] / fs2,
                                  SC_FADE / fs2, test, strength)
         return test, strength
 
@@ -124,17 +127,19 @@ class ViewFields:
         Judd et al. 2007: P^-1 = I + (sec(theta) - 1) w w^T with unit tangent w. The
         right singular vector s1 is a screen direction; the surface moves along P^-1 s1,
         which t1 is the unit vector of. The stretch |P^-1 s1| makes a surface derivative along t1
-        a derivative per screen length. test = q1^2 - ar_threshold / fs^2 (> 0 where it holds);
-        strength = 1 - (ar_threshold / fs^2) / q1^2 there, else 0.
+        a derivative per screen length. test = q1^2 - T (> 0 where it holds) with the hysteresis'
+        low threshold T = HYSTERESIS * ar_threshold / fs^2 (:mod:`lines3d.lines.curvature_lines`);
+        strength = 1 - T / q1^2 there, else 0.
         """
         from .kernels import compiled
+        from .lines.curvature_lines import HYSTERESIS
 
         c = self.curvature
         u, w2 = self.frame_view
         n = len(u)
         q1, t1, stretch = self.work("q1", n), self.work("t1", (n, 3)), self.work("stretch", n)
         strength, test = self.work("ar_rows", (2, n))  # rows in the order apparent ridges stack them
-        threshold = self.options["ar_threshold"] / c.feature_size ** 2
+        threshold = HYSTERESIS * self.options["ar_threshold"] / c.feature_size ** 2
         compiled()["_view_curvature"](c.k1, c.k2, c.e1, c.e2, u, w2, self.ndotv, float(threshold), q1, t1, stretch,
                                       test, strength)
         return q1, t1, stretch, test, strength

@@ -454,6 +454,7 @@ def test_view_independent_lines_come_from_the_cache(torus, tmp_path, monkeypatch
                         **{k: defaults[k] for k in ("crease_angle", "smoothing", "ridge_threshold")})
     entry = cache.get(key)
     assert entry is not None and len(entry["offsets"]) > 2
+    entry = {k: np.array(v) for k, v in entry.items()}  # in memory: large arrays map the file rewritten below
     np.savez(cache.path(key), __key__=np.array(key), **dict(entry, offsets=entry["offsets"][::-1].copy()))
     rejected = cache.rejected
     assert extract() == (svg, 2) and cache.rejected == rejected + 1  # ridges again, valleys from the cache
