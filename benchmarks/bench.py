@@ -43,7 +43,9 @@ MESHES = Path(os.environ.get("LINES3D_MESHES", ROOT.parent / "shared" / "meshes"
 CACHE = Path(os.environ.get("LINES3D_BENCH_CACHE", "/tmp/lines3d-bench"))
 
 SIX = ["contours", "suggestive_contours", "ridges", "valleys", "apparent_ridges", "boundaries"]
-CREASE_ANGLE, SMOOTHING = 45.0, 2.0  # lines3d.DEFAULTS; checked against the library in the child
+# lines3d.DEFAULTS' crease angle (checked against the library in the child); the precompute task times a
+# fixed smoothing width, the old default (the per-view task precomputes the width its views choose)
+CREASE_ANGLE, SMOOTHING = 45.0, 2.0
 WIDTH, HEIGHT = 800, 600
 BREAKDOWN_DIRECTION = (0.45, 0.35, 1.0)  # the CLI's default direction
 
@@ -284,7 +286,7 @@ def child_perview(spec):
     import_s = time.perf_counter() - t0
     from lines3d.mesh import Curvature
 
-    assert lines3d.DEFAULTS["crease_angle"] == CREASE_ANGLE and lines3d.DEFAULTS["smoothing"] == SMOOTHING
+    assert lines3d.DEFAULTS["crease_angle"] == CREASE_ANGLE and lines3d.DEFAULTS["smoothing"] == "auto"
     out = {"import_s": import_s}
     t = time.perf_counter()
     mesh = lines3d.load(spec["path"])
@@ -292,14 +294,16 @@ def child_perview(spec):
     out["faces"], out["vertices"] = len(mesh.faces), len(mesh.vertices)
     out["rss_after_load_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 
-    c0 = Curvature.computed
-    t = time.perf_counter()
-    mesh.curvature(CREASE_ANGLE, SMOOTHING)
-    out["precompute_first_s"] = time.perf_counter() - t  # first in this process: includes JIT cache load
-    out["rss_after_precompute_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-
     dirs = directions(spec["views"] + 1)
     cams = [lines3d.Camera.fit(mesh, direction=d, width=WIDTH, height=HEIGHT) for d in dirs]
+    t = time.perf_counter()
+    # the noise measure and the curvature at the width the views choose (the same for views of one size)
+    from lines3d.scale import auto_smoothing
+
+    mesh.curvature(CREASE_ANGLE, auto_smoothing(mesh, cams[0], CREASE_ANGLE))
+    out["precompute_first_s"] = time.perf_counter() - t  # first in this process: includes JIT cache load
+    out["rss_after_precompute_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    c0 = Curvature.computed
 
     def extract(cam, lines=SIX, visibility=True):
         t = time.perf_counter()
@@ -320,7 +324,7 @@ def child_perview(spec):
     svg = d.svg()
     out["svg_s"] = time.perf_counter() - t
     out["svg_bytes"] = len(svg)
-    out["curvature_computed_during_views"] = Curvature.computed - c0 - 1  # must be 0: views reuse the cache
+    out["curvature_computed_during_views"] = Curvature.computed - c0  # must be 0: views reuse the cache
 
     if spec.get("breakdown"):
         reps = spec.get("breakdown_repeats", 3)

@@ -12,8 +12,9 @@ from .drawing import DEFAULTS, Drawing, extract, kinds
 from .errors import CameraError, Lines3dError, MeshError, MeshFileError, OptionError, OutputError
 from .memory import avoid_huge_pages, keep_freed_memory
 from .mesh import FORMATS, Mesh, RepairReport, load, repair
+from .scale import auto_smoothing
 
 __version__ = "0.1.0"
 __all__ = ["Camera", "Drawing", "Mesh", "load", "repair", "RepairReport", "FORMATS", "extract", "kinds",
-           "examples", "DEFAULTS", "keep_freed_memory", "avoid_huge_pages",
+           "examples", "DEFAULTS", "auto_smoothing", "keep_freed_memory", "avoid_huge_pages",
            "Lines3dError", "MeshError", "MeshFileError", "CameraError", "OptionError", "OutputError"]

@@ -93,8 +93,9 @@ def build_parser():
     d.add_argument("--fov", type=float, default=30.0, help="vertical field of view, degrees")
     d.add_argument("--ortho", action="store_true", help="orthographic projection")
     d.add_argument("--size", type=_size, default=(800, 600), help="image size WxH in pixels")
-    for name, (default, text) in OPTIONS.items():
-        d.add_argument("--" + name.replace("_", "-"), type=float, default=default, help=text)
+    for name, (default, text) in OPTIONS.items():  # values checked by drawing._check_options
+        d.add_argument("--" + name.replace("_", "-"), type=float if isinstance(default, float) else str,
+                       default=default, help=text)
     hidden = d.add_mutually_exclusive_group()
     hidden.add_argument("--hidden", action="store_true", default=None,
                         help="also draw hidden lines, dashed and light, in their own layers; unset: as the style says")

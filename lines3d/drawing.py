@@ -16,8 +16,9 @@ OPTIONS = {
                            "are split there"),
     "crease_min_length": (8.0, "drop connected crease networks shorter than this many mean edge lengths "
                                "(scan noise; 0: keep all)"),
-    "smoothing": (2.0, "smoothing width of the curvature tensor and its derivative, in mean edge lengths "
-                       "(0: none)"),
+    "smoothing": ("auto", "smoothing width of the curvature tensor and its derivative, in mean edge lengths "
+                          "(0: none); auto: from the mesh's noise, its small features and the size of a pixel "
+                          "on it (lines3d.scale)"),
     "sc_threshold": (0.01, "suggestive contours: keep tan(theta) D_w kr > t / fs^2 (DeCarlo 2004)"),
     "ridge_threshold": (0.1, "ridges and valleys: keep |k1| > t / fs (Ohtake 2004)"),
     "ar_threshold": (0.1, "apparent ridges: keep q1^2 > t / fs^2 (Judd 2007)"),
@@ -26,6 +27,8 @@ OPTIONS = {
     "sample_step": (2.0, "spacing of the visibility samples along the lines, pixels"),
 }
 DEFAULTS = {name: default for name, (default, _) in OPTIONS.items()}
+#: The ``smoothing`` that :func:`lines3d.scale.auto_smoothing` chooses per drawing.
+AUTO = "auto"
 #: Output formats of :meth:`Drawing.save`, by file extension.
 OUTPUT_FORMATS = ("svg", "png", "json")
 
@@ -59,7 +62,11 @@ def _check_options(options):
     for key, value in options.items():
         if key not in DEFAULTS:
             raise OptionError(f"unknown option {key!r}; known options: {', '.join(DEFAULTS)}")
-        out[key] = nonnegative(value, key)
+        if key == "smoothing" and isinstance(value, str) and value.strip().lower() == AUTO:
+            out[key] = AUTO
+        else:
+            out[key] = nonnegative(value, key, "a number of mean edge lengths or 'auto'" if key == "smoothing"
+                                   else "a number")
     if out["min_strength"] > 1:
         raise OptionError(f"min_strength must be in [0, 1], got {out['min_strength']!r}")
     if not 0 < out["crease_angle"] <= 180:
@@ -244,7 +251,9 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
         False every piece counts as visible.
     **options
         See ``OPTIONS`` for each option's default and units: ``crease_angle``
-        (degrees), ``smoothing`` (mean edge lengths), the dimensionless thresholds
+        (degrees), ``smoothing`` (mean edge lengths, or ``"auto"``: chosen for this mesh and
+        view by :func:`lines3d.scale.auto_smoothing`; the drawing's ``options`` give the width
+        used, and ``smoothing_auto`` whether it was chosen), the dimensionless thresholds
         ``sc_threshold``, ``ridge_threshold``, ``ar_threshold`` (times powers of the
         mesh's feature size fs, so drawings do not change with the mesh's scale),
         ``min_strength``, ``min_length`` (px) and ``sample_step`` (px).
@@ -265,6 +274,13 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
         raise CameraError(f"camera must be a lines3d.Camera, got {type(camera).__name__}")
     names = _check_lines(lines)
     opts = _check_options(options)
+    # the width used goes into the drawing's options (and so its metadata); smoothing_auto tells
+    # whether it was chosen for this view
+    opts["smoothing_auto"] = opts["smoothing"] == AUTO
+    if opts["smoothing_auto"]:
+        from .scale import auto_smoothing
+
+        opts["smoothing"] = auto_smoothing(mesh, camera, opts["crease_angle"])
     from .fields import ViewFields
 
     fields = ViewFields(mesh, camera, opts, reuse=True)

@@ -317,13 +317,14 @@ class Curvature:
         return cls(k1, k2, e1, e2, C, float(fs))
 
     @classmethod
-    def compute(cls, surface, smoothing):
+    def compute(cls, surface, smoothing, raw=None):
         """Curvature of ``surface``, computed on a copy moved to the origin and scaled to unit size.
 
         The derivative and smoothing kernels have absolute tolerances, and libigl's fit loses
         digits far from the origin (:func:`lines3d.curvature.libigl_input` sanitizes what
         libigl sees). Curvature scales exactly (k as 1/s, C as 1/s^2, fs as s), so the result
-        is scaled back and does not depend on the mesh's size or position.
+        is scaled back and does not depend on the mesh's size or position. ``raw``, the
+        unsmoothed Curvature of the same surface, saves the fit when given.
         """
         from . import curvature as cv
 
@@ -332,9 +333,13 @@ class Curvature:
         size = float(np.linalg.norm(hi - lo))
         size = size if size > 0 and np.isfinite(size) else 1.0
         U = (V - 0.5 * (lo + hi)) / size
-        k1, k2, e1, e2 = cv.principal_curvature(U, F, N)
         areas = cv.corner_areas(U, F)
-        C = cv.curvature_derivative(U, F, N, k1, k2, e1, e2, corner_areas=areas)
+        if raw is None:
+            k1, k2, e1, e2 = cv.principal_curvature(U, F, N)
+            C = cv.curvature_derivative(U, F, N, k1, k2, e1, e2, corner_areas=areas)
+        else:
+            # fresh writeable arrays, as the fit's: the kernels are compiled for those
+            k1, k2, e1, e2, C = raw.k1 * size, raw.k2 * size, raw.e1.copy(), raw.e2.copy(), raw.C * size ** 2
         if smoothing > 0:
             sigma = smoothing * surface.mean_edge_length / size
             k1, k2, e1, e2, C = cv.smooth_curvature(U, F, N, k1, k2, e1, e2, C, sigma, corner_areas=areas)
@@ -613,9 +618,34 @@ class Mesh:
         ``smoothing`` is the smoothing width in mean edge lengths (0: none).
         """
         surface = self.smooth_surface(crease_angle)
+        raw = (lambda: self.curvature(crease_angle, 0.0)) if smoothing > 0 else (lambda: None)
         return self._kept("curvature", lambda d: Curvature.from_arrays(d, len(surface.parent)),
-                          lambda: Curvature.compute(surface, smoothing), crease_angle=float(crease_angle),
+                          lambda: Curvature.compute(surface, smoothing, raw()), crease_angle=float(crease_angle),
                           smoothing=float(smoothing))
+
+    def noise(self, crease_angle):
+        """(noise, feature radius) of the smooth surface, both in its mean edge lengths, cached:
+        :func:`lines3d.scale.surface_noise` and :func:`lines3d.scale.feature_radius` of the
+        unsmoothed curvature. What :func:`lines3d.scale.auto_smoothing` chooses the smoothing from."""
+        key = ("noise", float(crease_angle))
+        if key not in self._cache:
+            from .scale import feature_radius, surface_noise
+
+            s = self.smooth_surface(crease_angle)
+            self._cache[key] = (surface_noise(s.vertices, s.faces, s.normals),
+                                feature_radius(self.curvature(crease_angle, 0.0).k1, s.mean_edge_length))
+        return self._cache[key]
+
+    def depth_sample(self, crease_angle):
+        """(k, 3) a fixed pseudo-random sample of at most :data:`lines3d.scale.DEPTH_SAMPLES` vertices of
+        the smooth surface (cached): where :func:`lines3d.scale.auto_smoothing` measures a view's depth."""
+        key = ("depth sample", float(crease_angle))
+        if key not in self._cache:
+            from .scale import DEPTH_SAMPLES, _sample
+
+            V = self.smooth_surface(crease_angle).vertices
+            self._cache[key] = _frozen(V[_sample(len(V), DEPTH_SAMPLES)])
+        return self._cache[key]
 
     def cleaned(self) -> "Mesh":
         """This mesh repaired for drawing by :func:`repair` with its defaults: welded, without

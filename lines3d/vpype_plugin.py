@@ -50,7 +50,8 @@ _triple, _size = _parsed(cli._triple), _parsed(cli._size)
 def _options(f):
     """The extract() options as click options (--crease-angle ...), defaults from lines3d.drawing.OPTIONS."""
     for name, (default, text) in reversed(list(OPTIONS.items())):
-        f = click.option("--" + name.replace("_", "-"), name, type=float, default=default, show_default=True,
+        f = click.option("--" + name.replace("_", "-"), name, type=float if isinstance(default, float) else str,
+                         default=default, show_default=True,
                          help=text)(f)
     return f
 

@@ -10,7 +10,7 @@ min_length). The only option passed anywhere is a non-default smoothing width in
 cache test, to check the cache key.
 
 Gates (GEOMETRY.md, end-to-end with estimated curvature): mean <= 0.5 h, p95 <= 1.5 h,
-precision >= 0.9, coverage >= 0.9; apparent ridges mean <= 0.75 h, precision >= 0.85.
+precision >= 0.9, coverage >= 0.9; apparent ridges mean <= 0.75 h, precision and coverage >= 0.85.
 A failing gate reports every measured figure of the case, not only the first miss.
 
 Cases:
@@ -52,7 +52,7 @@ from lines3d.mesh import Curvature
 JITTER = 0.02          # h
 BAND = 3.0             # h, left out at mesh boundaries
 MEAN_GATE, P95_GATE, PRECISION_GATE, COVERAGE_GATE = 0.5, 1.5, 0.9, 0.9
-AR_MEAN_GATE, AR_PRECISION_GATE = 0.75, 0.85
+AR_MEAN_GATE, AR_PRECISION_GATE, AR_COVERAGE_GATE = 0.75, 0.85, 0.85
 STRONG = 2.0           # strong part of a suggestive contour: analytic test > STRONG x threshold
 NEGATIVE_LENGTH = 1.0  # h: most a class may draw where it must draw nothing
 CURVATURE_KINDS = ["suggestive_contours", "ridges", "valleys", "apparent_ridges"]
@@ -114,6 +114,11 @@ def negative(label, drawing, kinds, h, keep=None):
 def assert_clean(*failures):
     failures = [f for f in failures if f]
     assert not failures, "\n".join(failures)
+
+
+def library_fs(mesh, drawing):
+    """The library's feature size for the curvature ``drawing`` used (its smoothing, maybe auto-chosen)."""
+    return mesh.curvature(D["crease_angle"], drawing.options["smoothing"]).feature_size
 
 
 def feature_size(vertices, k1, k2):
@@ -197,7 +202,8 @@ def test_torus_suggestive_contours(torus, projection, elevation, azimuth):
     m = metrics.locus_metrics(drawn, full, h)
     ms = metrics.locus_metrics(drawn, strong, h)
     gate(f"torus suggestive contours, {projection} elevation {elevation} azimuth {azimuth}", m, coverage_of=ms,
-         note=f"(fs exact {fs:.4f}, library {mesh.curvature(D['crease_angle'], D['smoothing']).feature_size:.4f})")
+         note=f"(fs exact {fs:.4f}, library {library_fs(mesh, drawing):.4f}; smoothing "
+              f"{drawing.options['smoothing']:g}h)")
 
 
 def test_torus_has_no_ridges(torus):
@@ -210,17 +216,21 @@ def test_torus_has_no_ridges(torus):
 def test_curvature_is_cached_per_mesh(torus):
     """A second view of the same Mesh reuses its curvature (and a new smoothing computes it anew)."""
     mesh, h, R, fs = torus
-    lines3d.extract(mesh, ortho_camera(R @ direction(15, 0)), lines=CURVATURE_KINDS, visibility=False)
+    used = lines3d.extract(mesh, ortho_camera(R @ direction(15, 0)), lines=CURVATURE_KINDS,
+                           visibility=False).options["smoothing"]
     before = Curvature.computed
-    cached = mesh.curvature(D["crease_angle"], D["smoothing"])
-    lines3d.extract(mesh, persp_camera(3.5 * (R @ direction(25, 200))), lines=CURVATURE_KINDS, visibility=False)
-    lines3d.extract(mesh, ortho_camera(R @ direction(60, 10)), lines=CURVATURE_KINDS, visibility=True)
+    cached = mesh.curvature(D["crease_angle"], used)
+    for cam in (persp_camera(3.5 * (R @ direction(25, 200))), ortho_camera(R @ direction(60, 10))):
+        drawing = lines3d.extract(mesh, cam, lines=CURVATURE_KINDS, visibility=True)
+        assert drawing.options["smoothing"] == used, "nearby views of the same size choose the same smoothing"
     assert Curvature.computed == before, f"curvature recomputed {Curvature.computed - before} times for new cameras"
-    assert mesh.curvature(D["crease_angle"], D["smoothing"]) is cached
+    assert mesh.curvature(D["crease_angle"], used) is cached
     small = lines3d.Mesh(*meshes.sphere(1.0, 2))
-    lines3d.extract(small, ortho_camera((0, 0, 1)), lines=["ridges"], visibility=False)
-    lines3d.extract(small, ortho_camera((0, 0, 1)), lines=["ridges"], visibility=False, smoothing=D["smoothing"] + 1)
-    assert Curvature.computed == before + 2, "a new mesh, then a new smoothing width, each compute curvature once"
+    auto = lines3d.extract(small, ortho_camera((0, 0, 1)), lines=["ridges"], visibility=False).options["smoothing"]
+    lines3d.extract(small, ortho_camera((0, 0, 1)), lines=["ridges"], visibility=False, smoothing=auto + 1)
+    # a new mesh: its unsmoothed curvature (the noise measure's, and the fit the smoothed ones start
+    # from), then the smoothed one; a new smoothing width: one more
+    assert Curvature.computed == before + (2 if auto > 0 else 1) + 1, "each curvature is computed once"
 
 
 # --- ellipsoid: ridges on z = 0; no valleys, no suggestive contours --------------------------------
@@ -270,7 +280,7 @@ def test_ellipsoid_ridges(abc):
     gate(f"ellipsoid {abc} ridges", m,
          note=f"(k1 on the ridge {b / c ** 2:.2f}..{a / c ** 2:.2f}; default threshold 0.1/fs = {RV_T / fs:.2f} "
               f"with exact fs {fs:.4f}, "
-              f"{RV_T / mesh.curvature(D['crease_angle'], D['smoothing']).feature_size:.2f} with the library's)")
+              f"{RV_T / library_fs(mesh, drawing):.2f} with the library's)")
 
 
 @pytest.mark.parametrize("abc", ELLIPSOIDS, ids=lambda abc: "x".join(f"{x:g}" for x in abc))
@@ -304,10 +314,10 @@ def test_open_cylinder_has_no_suggestive_contours_or_ridges():
     V, F = meshes.cylinder(1.0, height, nu=160, nz=60)  # 19k faces
     mesh, h, R = perturbed(V, F, seed=11)
     inside = lambda p: np.abs((p @ R)[:, 2]) < height / 2 - BAND * h  # noqa: E731  away from the rims
-    threshold = RV_T / mesh.curvature(D["crease_angle"], D["smoothing"]).feature_size
     failures = []
     for cam in (persp_camera(R @ np.array([3.0, 1.0, 1.5])), ortho_camera(R @ np.array([1.0, 0.2, 0.6]))):
         drawing = lines3d.extract(mesh, cam, lines=["suggestive_contours", "ridges", "valleys"], visibility=False)
+        threshold = RV_T / library_fs(mesh, drawing)
         failures.append(negative(f"open cylinder ({cam.projection}, rims excluded; k1 = 1, ridge threshold "
                                  f"0.1/fs = {threshold:.2f})", drawing, ["suggestive_contours", "ridges", "valleys"],
                                  h, inside))
@@ -323,10 +333,10 @@ def test_exact_long_cylinder_has_no_ridges():
     V, F = meshes.cylinder(1.0, height, nu=120, nz=120)
     mesh = lines3d.Mesh(V, F)
     h = mesh.mean_edge_length
-    assert RV_T / mesh.curvature(D["crease_angle"], D["smoothing"]).feature_size < 1.0  # the threshold passes
     inside = lambda p: np.abs(p[:, 2]) < height / 2 - BAND * h  # noqa: E731
     drawing = lines3d.extract(mesh, persp_camera(np.array([6.0, 2.0, 5.0])), lines=["ridges", "valleys"],
                               visibility=False)
+    assert RV_T / library_fs(mesh, drawing) < 1.0  # the threshold passes
     assert_clean(negative("exact cylinder, 8 radii", drawing, ["ridges", "valleys"], h, inside))
 
 
@@ -399,7 +409,7 @@ def test_wave_ridges_and_valleys(ab, kind, phase):
     rims = lambda p: ((p @ R)[:, 2] < WAVE_Z[0] + BAND * h) | ((p @ R)[:, 2] > WAVE_Z[1] - BAND * h)  # noqa: E731
     m = metrics.locus_metrics(drawing.polylines(kind), locus, h, exclude=rims)
     km, kc = wave_curvatures(*ab, np.array([z for z, _ in circles]))
-    lib_fs = mesh.curvature(D["crease_angle"], D["smoothing"]).feature_size
+    lib_fs = library_fs(mesh, drawing)
     gate(f"wave rho = 1 + {ab[0]:g} sin({ab[1]:g} z) {kind}", m,
          note=f"(meridian k {np.abs(km).max():.2f}, circumferential {kc.max():.2f}; default threshold "
               f"0.1/fs = {RV_T / fs:.2f} with exact fs, {RV_T / lib_fs:.2f} with the library's)")
@@ -590,9 +600,8 @@ def test_corrugated_apparent_ridges(corrugated, name):
     mr = metrics.locus_metrics(drawn, crest_trough, h, exclude=exclude)
     shift = np.abs(peaks - np.where(peaks > 0, np.pi / 2, -np.pi / 2) / CORR_W)
     gate(f"corrugated apparent ridges (view {name}, gamma {TILTS[name]:g})", m, mean=AR_MEAN_GATE, p95=None,
-         precision=AR_PRECISION_GATE, coverage=None,
-         note=f"(locus {shift.max() / h:.1f}h in x from the crests/troughs; drawn mean {mr['mean']:.2f}h from them; "
-              f"coverage {m['coverage']:.3f})")
+         precision=AR_PRECISION_GATE, coverage=AR_COVERAGE_GATE,
+         note=f"(locus {shift.max() / h:.1f}h in x from the crests/troughs; drawn mean {mr['mean']:.2f}h from them)")
     if shift.min() > 3 * h:  # the 45 degree view: apparent ridges and ridges are told apart
         assert mr["mean"] >= 0.5 * shift.min() / h, f"apparent ridges {mr['mean']:.2f}h from the crests/troughs"
 

@@ -53,12 +53,13 @@ def test_second_mesh_loads_instead_of_computing(torus, tmp_path):
     cache = DiskCache(tmp_path)
     first = cached_mesh(*torus, cache).curvature(45.0, 2.0)
     diskcache.flush()  # the entries are written in the background
-    assert (cache.hits, cache.misses, cache.writes) == (0, 2, 2)  # smooth surface, curvature (no edge topology)
+    # smooth surface, unsmoothed curvature (the fit the smoothing starts from), curvature (no edge topology)
+    assert (cache.hits, cache.misses, cache.writes) == (0, 3, 3)
     computed = Curvature.computed
     mesh = cached_mesh(*torus, cache)
     again = mesh.curvature(45.0, 2.0)
     assert Curvature.computed == computed, "a hit must not recompute curvature"
-    assert (cache.hits, cache.misses, cache.writes) == (2, 2, 2)  # the surface holds what needs edges
+    assert (cache.hits, cache.misses, cache.writes) == (2, 3, 3)  # the surface holds what needs edges
     for name in ("k1", "k2", "e1", "e2", "C"):
         assert np.array_equal(getattr(again, name), getattr(first, name)), name
     assert again.feature_size == first.feature_size
@@ -98,14 +99,14 @@ def test_any_change_is_a_new_key(torus, tmp_path):
 
     W = V.copy()
     W[7, 1] = np.nextafter(W[7, 1], np.inf)  # one ulp of one coordinate
-    assert misses(W, F) == 2  # the smooth surface and the curvature
+    assert misses(W, F) == 3  # the smooth surface, the unsmoothed and the smoothed curvature
     G = F.copy()
     G[3] = G[3, [1, 2, 0]]  # the same triangle, its corners listed from another one
-    assert misses(V, G) == 2
-    assert misses(V, F, smoothing=1.5) == 1  # the smooth surface does not depend on smoothing
-    assert misses(V, F, angle=30.0) == 2
+    assert misses(V, G) == 3
+    assert misses(V, F, smoothing=1.5) == 1  # the smooth surface and the unsmoothed fit do not depend on it
+    assert misses(V, F, angle=30.0) == 3
     assert misses(V, F) == 0
-    assert Curvature.computed == computed + 4
+    assert Curvature.computed == computed + 7
     key = DiskCache.key("curvature", DiskCache.digest(V, F), crease_angle=45.0, smoothing=2.0)
     assert DiskCache.key("curvature", DiskCache.digest(V, F), crease_angle=45.0, smoothing=2.0) == key
     assert DiskCache.key("curvature", DiskCache.digest(V.astype(np.float32), F), crease_angle=45.0,
@@ -372,10 +373,11 @@ def test_cli_uses_the_cache_unless_told_not_to(tmp_path):
     plain = draw("--no-cache")
     assert entries(tmp_path / "default") == []
     assert draw() == plain
-    # the parsed file, repair, smooth surface, curvature, feature edges, solid, the ridges' polylines
-    assert len(entries(tmp_path / "default")) == 7
+    # the parsed file, repair, smooth surface, unsmoothed and smoothed curvature, feature edges, solid,
+    # the ridges' polylines
+    assert len(entries(tmp_path / "default")) == 8
     assert draw() == plain  # from the cache: the same bytes
-    assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 7
+    assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 8
 
 
 def test_edge_lines_from_the_cache_need_no_edge_topology(tmp_path):
@@ -449,9 +451,8 @@ def test_view_independent_lines_come_from_the_cache(torus, tmp_path, monkeypatch
     assert extract() == (svg, 1)
     assert extract(ridge_threshold=0.5)[1] == 3, "another option, another entry"
     assert extract(sample_step=3.0, min_length=2.0)[1] == 1, "options of the view only: the same entries"
-    defaults = drawing._check_options({})
     key = DiskCache.key("polylines ridges", DiskCache.digest(*torus), code=diskcache.sources_hash(drawing._LINE_SOURCES),
-                        **{k: defaults[k] for k in ("crease_angle", "smoothing", "ridge_threshold")})
+                        **{k: d.options[k] for k in ("crease_angle", "smoothing", "ridge_threshold")})
     entry = cache.get(key)
     assert entry is not None and len(entry["offsets"]) > 2
     entry = {k: np.array(v) for k, v in entry.items()}  # in memory: large arrays map the file rewritten below
