@@ -624,16 +624,18 @@ class Mesh:
                           smoothing=float(smoothing))
 
     def noise(self, crease_angle):
-        """(noise, feature radius) of the smooth surface, both in its mean edge lengths, cached:
-        :func:`lines3d.scale.surface_noise` and :func:`lines3d.scale.feature_radius` of the
-        unsmoothed curvature. What :func:`lines3d.scale.auto_smoothing` chooses the smoothing from."""
+        """(noise, feature radius), cached: :func:`lines3d.scale.surface_noise` of the mesh (in its mean
+        edge lengths) and :func:`lines3d.scale.feature_radius` of the unsmoothed curvature of its smooth
+        surface at ``crease_angle`` (in that surface's). What :func:`lines3d.scale.auto_smoothing`
+        chooses the smoothing from."""
         key = ("noise", float(crease_angle))
         if key not in self._cache:
             from .scale import feature_radius, surface_noise
 
             s = self.smooth_surface(crease_angle)
-            self._cache[key] = (surface_noise(s.vertices, s.faces, s.normals),
-                                feature_radius(self.curvature(crease_angle, 0.0).k1, s.mean_edge_length))
+            noise = surface_noise(self.vertices, self.faces, self.vertex_normals)
+            self._cache[key] = (noise, feature_radius(self.curvature(crease_angle, 0.0).k1, s.mean_edge_length,
+                                                      noise))
         return self._cache[key]
 
     def depth_sample(self, crease_angle):

@@ -11,13 +11,14 @@ scaled, and it is the same for every view of the same size):
   proportional to delta h / sigma^4 (its spectrum times |k|^6 exp(-k^2 sigma^2), integrated over
   the plane), so a fixed error in C needs sigma^4 proportional to nu;
 - the surface's small features (:func:`feature_radius`): the radius of curvature rho at the 90th
-  percentile of |k1|. A Gaussian of width sigma lowers a feature of radius rho by about
-  (sigma / rho)^2; sigma is kept to at most FEATURE_FRACTION rho, and this cap wins over the noise;
+  percentile of |k1|, less the share of the noise. A Gaussian of width sigma lowers a feature of
+  radius rho by about (sigma / rho)^2; sigma is kept to at most FEATURE_FRACTION rho, and this cap
+  wins over the noise, where the features stand out of it (FEATURE_SNR);
 - a pixel on the surface (:func:`pixel_length`): nothing narrower than a pixel can be drawn, so
   sigma is at least PIXEL_SCALE pixels, whatever the cap. A clean mesh seen small gets this one.
 
-sigma / h = max(pixel, min(noise, cap)), rounded to a multiple of QUANTUM (so that nearby views
-share one cached curvature), within [0, MAX_SMOOTHING]: :func:`smoothing_scale`.
+sigma / h = max(pixel, min(noise, cap)), each on a grid of QUANTUM (so that nearby views share one
+cached curvature), within [0, MAX_SMOOTHING]: :func:`smoothing_scale`.
 :func:`auto_smoothing` measures all three for a mesh and a camera.
 """
 from __future__ import annotations
@@ -25,10 +26,16 @@ from __future__ import annotations
 import numpy as np
 
 #: Noise (in h) that wants a smoothing of one mean edge length. Noise of 0.012 h along the normals
-#: then gets 1.9 h, and 0.1 h gets 3.2 h.
+#: then wants 1.9 h (2 h on the grid), and 0.1 h wants 3.2 h.
 NOISE_REF = 0.001
 #: Largest smoothing width as a fraction of the feature radius rho (about 12 % off its curvature).
 FEATURE_FRACTION = 0.35
+#: The curvature (times h) that vertex noise nu h adds to P90 of |k1|, over nu. Measured on an
+#: icosphere with N(0, nu h) offsets along the normals: 1.8 to 2.6 for nu from 0.05 to 0.4.
+NOISE_CURVATURE = 2.0
+#: The features cap the smoothing only where their curvature is at least this many times the noise's:
+#: below, what looks like small features is the noise itself.
+FEATURE_SNR = 3.0
 #: Least smoothing width, in pixels on the surface: finer detail does not show in the drawing.
 PIXEL_SCALE = 1.0
 #: The chosen width is a multiple of this many h.
@@ -59,8 +66,9 @@ def surface_noise(vertices, faces, normals):
     independent offsets of standard deviation delta along the normals, ``r_i`` has the standard
     deviation ``delta |row_i((I - W)^2)|``. The estimate is the median absolute deviation of
     ``r_i / |row_i((I - W)^2)|`` (times 1.4826, so it is delta for Gaussian noise), robust to the
-    creases and corners a few vertices hold. Boundary vertices (of holes, and of the sectors that
-    creases cut) and their neighbours are left out.
+    creases and corners a few vertices hold. Vertices on boundary or non-manifold edges and their
+    neighbours are left out. Measure it on the mesh itself, not on the surface cut at its creases:
+    noise of 0.2 h or more makes dihedral angles of 45 degrees, and cutting there hides it.
 
     Parameters
     ----------
@@ -97,7 +105,7 @@ def surface_noise(vertices, faces, normals):
     degree = np.bincount(i, minlength=n).astype(np.float64)
     M = sp.identity(n, format="csr") - sp.csr_matrix((1.0 / degree[i], (i, j)), shape=(n, n))
     rim = np.zeros(n, bool)
-    rim[E[count == 1].reshape(-1)] = True
+    rim[E[count != 2].reshape(-1)] = True  # boundary and non-manifold edges
     rim |= (sp.csr_matrix((np.ones(len(i)), (i, j)), shape=(n, n)) @ rim) > 0  # and their neighbours
     used = np.zeros(n, bool)
     used[F.reshape(-1)] = True
@@ -112,25 +120,34 @@ def surface_noise(vertices, faces, normals):
     return float(MAD_SIGMA * np.median(np.abs(r / norm)) / h)
 
 
-def feature_radius(k1, mean_edge_length):
+def feature_radius(k1, mean_edge_length, noise=0.0):
     """The radius of curvature of the surface's small features, in mean edge lengths h.
 
-    1 / P90 of |k1| (the largest-magnitude principal curvature, unsmoothed) over the sample of
-    :func:`surface_noise`'s size: inf for a flat mesh.
+    The 90th percentile P90 of |k1| (the largest-magnitude principal curvature, unsmoothed) over a
+    sample of at most SAMPLES vertices holds the features' curvature and the noise's, about
+    NOISE_CURVATURE ``noise`` / h; they add in quadrature, so the features' share is
+    ``sqrt(P90^2 - (NOISE_CURVATURE noise / h)^2)``, and the radius its inverse (inf for a flat mesh or
+    one whose curvature is all noise).
 
     Parameters
     ----------
     k1 : (n,) float
     mean_edge_length : float
+    noise : float
+        The vertex noise in h (:func:`surface_noise`).
 
     Returns
     -------
     float
     """
+    h = float(mean_edge_length)
     k = np.abs(np.asarray(k1, np.float64)[_sample(len(k1))])
     k = k[np.isfinite(k)]
-    p90 = float(np.percentile(k, 90)) if len(k) else 0.0
-    return 1.0 / (p90 * mean_edge_length) if p90 > 0 and mean_edge_length > 0 else np.inf
+    if not len(k) or not h > 0:
+        return np.inf
+    p90 = float(np.percentile(k, 90)) * h
+    signal = np.sqrt(max(p90 ** 2 - (NOISE_CURVATURE * noise) ** 2, 0.0))
+    return 1.0 / signal if signal > 0 else np.inf
 
 
 def pixel_length(camera, points):
@@ -146,8 +163,11 @@ def pixel_length(camera, points):
 def smoothing_scale(noise, feature, pixel):
     """The smoothing width, in mean edge lengths h, for a mesh's noise, features and pixel size.
 
-    sigma / h = max(pixel PIXEL_SCALE, min((noise / NOISE_REF)^(1/4), FEATURE_FRACTION feature)),
-    rounded to a multiple of QUANTUM, within [0, MAX_SMOOTHING]. See the module's text.
+    sigma / h = max(pixel PIXEL_SCALE, min((noise / NOISE_REF)^(1/4), cap)), each term on the grid of
+    QUANTUM (the pixel and noise terms rounded to the nearest step, the cap down: it is a most), within
+    [0, MAX_SMOOTHING]. The cap is FEATURE_FRACTION feature where the features' curvature 1 / feature
+    is at least FEATURE_SNR times the noise's, NOISE_CURVATURE noise, and there is no cap elsewhere.
+    See the module's text. Non-decreasing in ``noise``.
 
     Parameters
     ----------
@@ -169,9 +189,13 @@ def smoothing_scale(noise, feature, pixel):
     >>> smoothing_scale(0.0, 10.0, 2.2)  # clean, seen small: two pixels' worth of h
     2.0
     """
-    wanted = min((max(float(noise), 0.0) / NOISE_REF) ** 0.25, FEATURE_FRACTION * float(feature))
-    sigma = max(PIXEL_SCALE * float(pixel), wanted)
-    return float(min(QUANTUM * np.round(sigma / QUANTUM), MAX_SMOOTHING))
+    noise, feature = max(float(noise), 0.0), float(feature)
+    capped = 1.0 >= FEATURE_SNR * NOISE_CURVATURE * noise * feature  # features stand out of the noise
+    wanted = QUANTUM * np.round((noise / NOISE_REF) ** 0.25 / QUANTUM)
+    if capped:
+        wanted = min(wanted, QUANTUM * np.floor(FEATURE_FRACTION * feature / QUANTUM))
+    sigma = max(QUANTUM * np.round(PIXEL_SCALE * float(pixel) / QUANTUM), wanted)
+    return float(min(sigma, MAX_SMOOTHING))
 
 
 def auto_smoothing(mesh, camera, crease_angle):

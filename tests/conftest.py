@@ -38,6 +38,7 @@ def pytest_sessionfinish(session, exitstatus):
             "the lower ridge_threshold they use: the default leaves those ridges out by design). Distances are in "
             "mean edge lengths h "
             "of jittered (0.02 h) and rotated meshes; the gates are mean <= 0.5 h, p95 <= 1.5 h, precision and "
-            "coverage >= 0.9 (apparent ridges: mean <= 0.75 h, precision >= 0.85).\n\n")
+            "coverage >= 0.9 (apparent ridges: mean <= 0.75 h, precision and coverage >= 0.85). The default "
+            "smoothing is auto (docs/geometry.md): 1.5-2 h on these meshes.\n\n")
     with open(path, "w") as fh:
         fh.write(head + "\n".join(rows) + "\n")

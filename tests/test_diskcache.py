@@ -362,7 +362,7 @@ def test_cli_uses_the_cache_unless_told_not_to(tmp_path):
 
     def draw(*extra):
         r = subprocess.run([sys.executable, "-m", "lines3d", "draw", "t.ply", "-o", "t.svg", "--lines",
-                            "contours,ridges", *extra], cwd=tmp_path, env=env, capture_output=True, text=True,
+                            "contours,ridges", "--smoothing", "2", *extra], cwd=tmp_path, env=env, capture_output=True, text=True,
                            timeout=300)
         assert r.returncode == 0, r.stderr
         return open(tmp_path / "t.svg").read().replace(" ".join(["", *map(str, extra)]), "")  # the command is noted
@@ -373,8 +373,8 @@ def test_cli_uses_the_cache_unless_told_not_to(tmp_path):
     plain = draw("--no-cache")
     assert entries(tmp_path / "default") == []
     assert draw() == plain
-    # the parsed file, repair, smooth surface, unsmoothed and smoothed curvature, feature edges, solid,
-    # the ridges' polylines
+    # the parsed file, repair, smooth surface, unsmoothed and smoothed curvature (a width > 0 is given:
+    # auto would choose 0 for this clean torus, one entry), feature edges, solid, the ridges' polylines
     assert len(entries(tmp_path / "default")) == 8
     assert draw() == plain  # from the cache: the same bytes
     assert draw("--cache-dir", tmp_path / "mine") == plain and len(entries(tmp_path / "mine")) == 8

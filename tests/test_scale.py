@@ -169,6 +169,14 @@ def test_noise_is_scale_invariant(s):
     assert _sphere_noise(0.1, s=s) == pytest.approx(_sphere_noise(0.1), rel=1e-9)
 
 
+def test_feature_radius_leaves_out_the_noise():
+    """P90 of |k1| h = 0.5, noise 0.2 h: the noise's share is 2 x 0.2 = 0.4, the features' 0.3."""
+    k1 = np.full(100, 0.5)
+    assert scale.feature_radius(k1, 1.0) == pytest.approx(2.0)
+    assert scale.feature_radius(k1 / 1e-3, 1e-3, noise=0.2) == pytest.approx(1 / 0.3)
+    assert scale.feature_radius(k1, 1.0, noise=0.3) == np.inf  # all noise
+
+
 def test_noise_of_a_flat_or_empty_mesh():
     V, F = meshes.height_field(lambda x, y: 0 * x, 0.0, 1.0, 0.0, 1.0, 20, 20)
     assert lines3d.Mesh(V, F).noise(45.0)[0] == pytest.approx(0.0, abs=1e-12)
@@ -190,7 +198,10 @@ def test_smoothing_formula():
     ref = scale.NOISE_REF
     assert scale.smoothing_scale(ref, np.inf, 0.0) == 1.0  # noise NOISE_REF wants one edge length
     assert scale.smoothing_scale(16 * ref, np.inf, 0.0) == 2.0  # the fourth root
-    assert scale.smoothing_scale(16 * ref, 2.0, 0.0) == q * round(scale.FEATURE_FRACTION * 2.0 / q)  # the cap
+    assert scale.smoothing_scale(16 * ref, 2.0, 0.0) == q * np.floor(scale.FEATURE_FRACTION * 2.0 / q)  # the cap
+    # features whose curvature is under FEATURE_SNR times the noise's cap nothing
+    weak = 0.99 / (scale.FEATURE_SNR * scale.NOISE_CURVATURE * 16 * ref)
+    assert scale.smoothing_scale(16 * ref, weak, 0.0) == 2.0
     assert scale.smoothing_scale(16 * ref, 2.0, 3.1) == 3.0  # the pixel wins over the cap
     assert scale.smoothing_scale(1e9, np.inf, 0.0) == scale.MAX_SMOOTHING
     for value in np.linspace(0, 1, 57):
@@ -207,12 +218,13 @@ def test_clean_mesh_seen_small_picks_the_pixel_scale():
     small = lines3d.Camera.fit(mesh, width=20, height=15)
     large = lines3d.Camera.fit(mesh, width=800, height=600)
     px = scale.pixel_length(small, mesh.vertices) / h
-    wanted = min((noise / scale.NOISE_REF) ** 0.25, scale.FEATURE_FRACTION * feature)
-    assert scale.PIXEL_SCALE * px > wanted + scale.QUANTUM
+    unseen = scale.smoothing_scale(noise, feature, 0.0)  # what noise and features ask for
     expected = scale.QUANTUM * round(scale.PIXEL_SCALE * px / scale.QUANTUM)
+    assert expected > unseen
     assert scale.auto_smoothing(mesh, small, 45.0) == expected
-    assert scale.auto_smoothing(mesh, large, 45.0) == scale.QUANTUM * round(wanted / scale.QUANTUM)
-    assert expected > scale.auto_smoothing(mesh, large, 45.0)
+    px_large = scale.pixel_length(large, mesh.vertices) / h
+    assert scale.PIXEL_SCALE * px_large < scale.QUANTUM / 2  # seen large, the pixel asks for nothing
+    assert scale.auto_smoothing(mesh, large, 45.0) == unseen
 
 
 def test_auto_smoothing_is_scale_invariant():
