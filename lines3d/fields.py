@@ -104,7 +104,7 @@ class ViewFields:
         tangent w and geodesic torsion tau_r = (k2 - k1) u w2 / sin^2(theta); den = cos(theta)
         sin^2(theta) > 0 on front faces, so num = C(w~, w~, w~) - 2 tau_r^2 sin^2(theta) cos(theta)
         with the unnormalized w~ = (u, w2). test = num - den * T (> 0 where the test holds) with the
-        hysteresis' low threshold T = HYSTERESIS * sc_threshold / fs^2
+        hysteresis' low threshold T = HYSTERESIS[kind] * sc_threshold / fs^2
         (:mod:`lines3d.lines.curvature_lines`); strength = num / (num + den * SC_FADE / fs^2), in [0, 1].
         """
         from .kernels import compiled
@@ -115,7 +115,7 @@ class ViewFields:
         fs2 = c.feature_size ** 2
         strength, test = self._scalars[0], self._scalars[1]
         compiled()["_sc_fields"](c.k1, c.k2, c.C, u, w2, self.ndotv,
-                                 HYSTERESIS * self.options["sc_threshold"] / fs2,
+                                 HYSTERESIS["suggestive_contours"] * self.options["sc_threshold"] / fs2,
                                  SC_FADE / fs2, test, strength)
         return test, strength
 
@@ -128,7 +128,7 @@ class ViewFields:
         right singular vector s1 is a screen direction; the surface moves along P^-1 s1,
         which t1 is the unit vector of. The stretch |P^-1 s1| makes a surface derivative along t1
         a derivative per screen length. test = q1^2 - T (> 0 where it holds) with the hysteresis'
-        low threshold T = HYSTERESIS * ar_threshold / fs^2 (:mod:`lines3d.lines.curvature_lines`);
+        low threshold T = HYSTERESIS[kind] * ar_threshold / fs^2 (:mod:`lines3d.lines.curvature_lines`);
         strength = 1 - T / q1^2 there, else 0.
         """
         from .kernels import compiled
@@ -139,7 +139,7 @@ class ViewFields:
         n = len(u)
         q1, t1, stretch = self.work("q1", n), self.work("t1", (n, 3)), self.work("stretch", n)
         strength, test = self.work("ar_rows", (2, n))  # rows in the order apparent ridges stack them
-        threshold = HYSTERESIS * self.options["ar_threshold"] / c.feature_size ** 2
+        threshold = HYSTERESIS["apparent_ridges"] * self.options["ar_threshold"] / c.feature_size ** 2
         compiled()["_view_curvature"](c.k1, c.k2, c.e1, c.e2, u, w2, self.ndotv, float(threshold), q1, t1, stretch,
                                       test, strength)
         return q1, t1, stretch, test, strength

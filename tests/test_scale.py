@@ -83,11 +83,12 @@ def test_keep_strong_on_no_lines():
 
 
 def test_strong_strength_is_the_strength_at_the_threshold():
-    """Suggestive contours: r / (r + 0.03) at r = sc_threshold; the others: 1 - HYSTERESIS."""
+    """Suggestive contours: r / (r + 0.03) at r = sc_threshold; the others: 1 - their HYSTERESIS."""
     o = dict(lines3d.DEFAULTS)
     assert strong_strength("suggestive_contours", o) == pytest.approx(0.01 / 0.04)
     for kind in ("ridges", "valleys", "apparent_ridges"):
-        assert strong_strength(kind, o) == pytest.approx(1 - HYSTERESIS)
+        assert strong_strength(kind, o) == pytest.approx(1 - HYSTERESIS[kind])
+    assert HYSTERESIS["ridges"] == HYSTERESIS["valleys"] == HYSTERESIS["suggestive_contours"] == 0.5
 
 
 ELLIPSOID = (1.0, 0.7, 0.3)  # the ridge z = 0: k1 from b / c^2 = 7.78 (at +-b) to a / c^2 = 11.1 (at +-a)
@@ -112,7 +113,7 @@ def _ridges(mesh, cam, k_threshold):
 def test_ellipsoid_ridge_runs_on_through_its_weak_part(ellipsoid, monkeypatch):
     """k1 > 9.5 holds only on the ridge's parts near the long axis' ends; with the hysteresis the chains
     that reach it run on down to k1 = 4.75, below the ridge's least k1 (7.78): they cover more of the
-    ellipse than the single threshold (HYSTERESIS = 1) does, and every chain drawn reaches 9.5."""
+    ellipse than the single threshold (a HYSTERESIS of 1) does, and every chain drawn reaches 9.5."""
     from lines3d.lines import curvature_lines
 
     mesh, cam, R = ellipsoid
@@ -123,15 +124,15 @@ def test_ellipsoid_ridge_runs_on_through_its_weak_part(ellipsoid, monkeypatch):
     d = _ridges(mesh, cam, 9.5)
     m = metrics.locus_metrics(d.polylines("ridges"), ellipse, h)
     k1 = np.array([s.max() for s in d.attributes("ridges", "strength")])
-    monkeypatch.setattr(curvature_lines, "HYSTERESIS", 1.0)
+    monkeypatch.setitem(curvature_lines.HYSTERESIS, "ridges", 1.0)
     fresh = lines3d.Mesh(mesh.vertices, mesh.faces)  # ridges are cached per mesh and options
     single = metrics.locus_metrics(_ridges(fresh, cam, 9.5).polylines("ridges"), ellipse, h)
     print(f"k1 > 9.5 with hysteresis: {metrics.format_metrics(m)}; single threshold: "
           f"{metrics.format_metrics(single)}")
     assert m["precision"] == 1.0 and single["precision"] == 1.0
     assert m["coverage"] >= single["coverage"] + 0.2
-    # strength 1 - 4.75 / k1 reaches 1 - HYSTERESIS = 0.5 at k1 = 9.5 on every chain
-    assert len(k1) and np.all(k1 >= 1 - HYSTERESIS)
+    # strength 1 - 4.75 / k1 reaches 1 - 0.5 at k1 = 9.5 on every chain
+    assert len(k1) and np.all(k1 >= 1 - HYSTERESIS["ridges"])
 
 
 def test_ellipsoid_ridge_weak_everywhere_is_dropped(ellipsoid):
