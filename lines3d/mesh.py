@@ -628,15 +628,19 @@ class Mesh:
         edge lengths) and :func:`lines3d.scale.feature_radius` of the unsmoothed curvature of its smooth
         surface at ``crease_angle`` (in that surface's). What :func:`lines3d.scale.auto_smoothing`
         chooses the smoothing from."""
-        key = ("noise", float(crease_angle))
-        if key not in self._cache:
+        def compute():
             from .scale import feature_radius, surface_noise
 
             s = self.smooth_surface(crease_angle)
             noise = surface_noise(self.vertices, self.faces, self.vertex_normals)
-            self._cache[key] = (noise, feature_radius(self.curvature(crease_angle, 0.0).k1, s.mean_edge_length,
-                                                      noise))
-        return self._cache[key]
+            feature = feature_radius(self.curvature(crease_angle, 0.0).k1, s.mean_edge_length, noise)
+            return {"noise": np.array([noise]), "inverse_feature": np.array([1.0 / feature])}
+
+        # on disk too: a cached run then reads two numbers, not the unsmoothed curvature
+        got = self._stored("noise", compute, {"noise": ((1,), None), "inverse_feature": ((1,), None)},
+                           crease_angle=float(crease_angle))
+        inverse = float(got["inverse_feature"][0])
+        return float(got["noise"][0]), 1.0 / inverse if inverse > 0 else np.inf
 
     def depth_sample(self, crease_angle):
         """(k, 3) a fixed pseudo-random sample of at most :data:`lines3d.scale.DEPTH_SAMPLES` vertices of

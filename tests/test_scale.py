@@ -298,3 +298,23 @@ def test_bunny_keeps_the_strong_lines_at_the_default():
               f"{drawing.options['smoothing']:g}h")
         assert n > 500, "the bunny has strong lines to recover"
         assert recall >= 0.75, f"{kind}: recall {recall:.3f}"
+
+
+def test_noise_comes_from_the_disk_cache_without_the_curvature(tmp_path):
+    """A cached mesh in a new process (a new Mesh here) reads its two noise figures from the disk
+    cache, without loading or computing the unsmoothed curvature they were measured from."""
+    from lines3d import diskcache
+    from lines3d.diskcache import DiskCache
+    from lines3d.mesh import Curvature
+
+    V, F = meshes.perturb(*meshes.torus(), jitter=0.05, seed=4)[0], meshes.torus()[1]
+    first = lines3d.Mesh(V, F)
+    first.use_cache(DiskCache(tmp_path))
+    want = first.noise(45.0)
+    diskcache.flush()
+    again = lines3d.Mesh(V, F)
+    again.use_cache(DiskCache(tmp_path))
+    computed = Curvature.computed
+    assert again.noise(45.0) == want
+    assert Curvature.computed == computed
+    assert not any(k[0] == "curvature" for k in again._cache if isinstance(k, tuple))
