@@ -186,7 +186,7 @@ def smoothing_scale(noise, feature, pixel):
     -------
     >>> smoothing_scale(0.0, 10.0, 0.2)  # clean, seen large: no smoothing
     0.0
-    >>> smoothing_scale(0.0, 10.0, 2.2)  # clean, seen small: two pixels' worth of h
+    >>> smoothing_scale(0.0, 10.0, 2.2)  # clean, seen small: a pixel spans 2.2 h
     2.0
     """
     noise, feature = max(float(noise), 0.0), float(feature)
