@@ -7,6 +7,8 @@ import numpy as np
 
 #: Suggestive contours fade in over tan(theta) D_w kr in [0, SC_FADE / fs^2] (DeCarlo et al. 2004).
 SC_FADE = 0.03
+#: Least smoothing (mean edge lengths) of the curvature whose kr sign trims the contours.
+CONTOUR_KR_SMOOTHING = 2.0
 #: The smoothing of the contour normals is rounded to a multiple of this many mean edge lengths.
 CONTOUR_SIGMA_STEP = 0.25
 
@@ -47,7 +49,7 @@ class ViewFields:
 
     @cached_property
     def _frame(self):
-        """ndotv, u, w2, kr_sin2, contour_ndotv (ns,) each, in one kernel pass."""
+        """ndotv, u, w2, kr_sin2, contour_ndotv, contour_kr (ns,) each, in one kernel pass."""
         from .kernels import compiled
 
         s, cam, o = self.surface, self.camera, self.options
@@ -55,10 +57,27 @@ class ViewFields:
         _, _, ndotv, kr = self._scalars
         c = self.curvature
         u, w2, ndotv_c = self.work("u", n), self.work("w2", n), self.work("contour_ndotv", n)
+        kr_c = self.work("contour_kr", n)
         Nc = self.mesh.contour_normals(o["crease_angle"], o["crease_min_length"], self.contour_sigma)
-        compiled()["_frame_fields"](s.vertices, s.normals, Nc, c.e1, c.e2, c.k1, c.k2, cam.eye, cam.forward,
-                                    cam.perspective, ndotv, ndotv_c, u, w2, kr)
-        return ndotv, u, w2, kr, ndotv_c
+        cc = self.contour_curvature
+        compiled()["_frame_fields"](s.vertices, s.normals, Nc, c.e1, c.e2, c.k1, c.k2, cc.e1, cc.e2, cc.k1, cc.k2,
+                                    cam.eye, cam.forward, cam.perspective, ndotv, ndotv_c, u, w2, kr, kr_c)
+        return ndotv, u, w2, kr, ndotv_c, kr_c
+
+    @cached_property
+    def contour_curvature(self):
+        """The curvature whose kr trims the contours: :attr:`curvature`, smoothed at least
+        ``CONTOUR_KR_SMOOTHING`` mean edge lengths. Only the sign of kr is used there, over visible
+        stretches, and on a coarse or noisy mesh the unsmoothed kr flickers across it face by face."""
+        o = self.options
+        if o["smoothing"] >= CONTOUR_KR_SMOOTHING:
+            return self.curvature
+        return self.mesh.curvature(o["crease_angle"], CONTOUR_KR_SMOOTHING)
+
+    @property
+    def contour_kr(self):
+        """(ns,) kr sin^2(theta) from :attr:`contour_curvature`, the contours' trim attribute."""
+        return self._frame[5]
 
     @cached_property
     def contour_sigma(self):
@@ -68,12 +87,15 @@ class ViewFields:
         px = self.options.get("contour_smoothing", 0.0)
         if not px:
             return 0.0
-        m, cam = self.mesh, self.camera
-        lo, hi = m.bounding_box
-        depth = float(cam.to_view(0.5 * (lo + hi)[None])[0, 2])
         h = self.surface.mean_edge_length
-        size = px * float(cam.pixel_size(abs(depth) if cam.perspective else 1.0))
-        return CONTOUR_SIGMA_STEP * h * round(size / (CONTOUR_SIGMA_STEP * h)) if h > 0 else 0.0
+        return CONTOUR_SIGMA_STEP * h * round(px * self.pixel / (CONTOUR_SIGMA_STEP * h)) if h > 0 else 0.0
+
+    @cached_property
+    def pixel(self):
+        """World length of one pixel at the view depth of the centre of the mesh's bounding box."""
+        lo, hi = self.mesh.bounding_box
+        depth = float(self.camera.to_view(0.5 * (lo + hi)[None])[0, 2])
+        return float(self.camera.pixel_size(abs(depth) if self.camera.perspective else 1.0))
 
     @cached_property
     def depth_buffer(self):

@@ -411,8 +411,9 @@ def test_a_run_writes_its_cache_entries_before_it_exits(files, tmp_path):
     written = sorted(p.name for p in cache.iterdir())
     assert all(n.endswith(".npz") for n in written), written  # no temporary file left
     # the file, the repair, the smooth surface, the unsmoothed and the smoothed curvature, the noise
-    # measure (auto smoothing), feature edges, solid, the ridges
-    assert len(written) == 9 and all(DiskCache(cache).get(n[:-4]) is not None for n in written)
+    # measure (auto smoothing), the contours' curvature (smoothed 2 h, auto chose less), feature edges,
+    # solid, the ridges
+    assert len(written) == 10 and all(DiskCache(cache).get(n[:-4]) is not None for n in written)
     second = run("draw", *args, "-o", tmp_path / "b.svg", cwd=tmp_path)
     assert second.returncode == 0, second.stderr
     assert (tmp_path / "a.svg").read_bytes() == (tmp_path / "b.svg").read_bytes()

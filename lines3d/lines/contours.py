@@ -23,7 +23,7 @@ def contours(fields):
     # that is not drawn: across a crease too short to draw (scans have thousands), both sides give
     # the same crossing, and the contour runs on instead of ending there
     face_keys = m.contour_face_edges(o["crease_angle"], o["crease_min_length"])
-    smooth = zero_crossings(s.vertices, s.faces, face_keys, fields.contour_ndotv, attrs={"kr": fields.kr_sin2})
+    smooth = zero_crossings(s.vertices, s.faces, face_keys, fields.contour_ndotv, attrs={"kr": fields.contour_kr})
     smooth.attrs["strength"] = np.ones((len(smooth), 2))
     smooth.attrs["crease"] = np.zeros((len(smooth), 2))
     edges = crease_contours(fields, face_keys, len(s.edges))
