@@ -297,10 +297,14 @@ def child_perview(spec):
     dirs = directions(spec["views"] + 1)
     cams = [lines3d.Camera.fit(mesh, direction=d, width=WIDTH, height=HEIGHT) for d in dirs]
     t = time.perf_counter()
-    # the noise measure and the curvature at the width the views choose (the same for views of one size)
+    # the noise measure and the curvature at the width the views choose (the same for views of one size),
+    # and the contours' curvature (smoothed at least CONTOUR_KR_SMOOTHING) when that is another one
+    from lines3d.fields import CONTOUR_KR_SMOOTHING
     from lines3d.scale import auto_smoothing
 
-    mesh.curvature(CREASE_ANGLE, auto_smoothing(mesh, cams[0], CREASE_ANGLE))
+    width = auto_smoothing(mesh, cams[0], CREASE_ANGLE)
+    mesh.curvature(CREASE_ANGLE, width)
+    mesh.curvature(CREASE_ANGLE, max(width, CONTOUR_KR_SMOOTHING))
     out["precompute_first_s"] = time.perf_counter() - t  # first in this process: includes JIT cache load
     out["rss_after_precompute_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     c0 = Curvature.computed
