@@ -59,8 +59,20 @@ PRIORITY = ("silhouette", "contours", "creases", "boundaries", "suggestive_conto
 DOUBLES_KINDS = ("contours", "creases", "boundaries")
 #: Label of every stroke when kinds are merged into one layer (``merge_kinds=True``).
 MERGED_KIND = "lines"
+#: A stroke is cut where another one ends on its middle (:func:`merge`) only this far (px) from its own
+#: ends: nearer, the cut would leave a stub.
+JUNCTION_MARGIN = 8.0
+#: ... and only where the stroke that ends comes in at this many degrees at least: one that runs in
+#: alongside the other doubles it there instead (drop_doubles' 30 degrees).
+JUNCTION_ANGLE = 30.0
+#: :func:`merge` joins two ends only where the line turns there by at most arccos(-FOLD) degrees
+#: (here 120): a sharper join would draw a fold, which :func:`trim_reversals` exists to cut.
+FOLD = -0.5
 #: Strokes shorter than this (px) count as "short" in :func:`stats`.
 SHORT = 2.0
+#: A stroke that runs back alongside itself is drawn once too (:func:`drop_doubles`): a point is a
+#: double of a point of its own stroke more than this many tolerances before it along the stroke.
+SELF_GAP = 4.0
 #: What :func:`dedupe` leaves of a stroke between its coincident runs goes too where it lies all along
 #: within this many times the tolerance of the higher strokes: strands that part slowly from the line
 #: they double (a contour beside the traced outline) leave no slivers, while a stroke that leaves the
@@ -496,7 +508,7 @@ def drop_doubles(S: Strokes, tolerance=1.0, max_angle=30.0, kinds=DOUBLES_KINDS)
     """
     tol = _tolerance(tolerance, "dedupe_tolerance", allow_none=False)
     mine = np.isin(S.kind.astype(str), list(kinds))
-    if tol == 0 or mine.sum() < 2:
+    if tol == 0 or not mine.any():
         return S
     M = S.select(mine)
     cos_max = math.cos(math.radians(float(max_angle)))
@@ -518,7 +530,7 @@ def drop_doubles(S: Strokes, tolerance=1.0, max_angle=30.0, kinds=DOUBLES_KINDS)
     f = np.ascontiguousarray
     _compiled()["_doubled_of"](near, g.points, f(L.tangents, dtype=np.float64), f(arc_length(D)),
                                f(lengths[sid]), f(~M.closed[sid]), f(sid), f(layer[sid]), f(rank[sid]),
-                               float(cos_max), 1e-9 * (1 + tol), doubled)
+                               float(cos_max), 1e-9 * (1 + tol), SELF_GAP * tol, doubled)
     # ignore doubled runs shorter than tol (a crossing, a touch at a junction)
     doubled &= ~_short_runs(doubled, np.linalg.norm(np.diff(X, axis=0), axis=1), sid, tol)
     touched = np.bincount(sid[doubled], minlength=len(M)) > 0
@@ -571,15 +583,23 @@ def _in_layer_order(S: Strokes, parts) -> Strokes:
     return Strokes.concatenate(out, size=S.size)
 
 
-def _doubled_of(near, P, T, arc, total, is_open, sid, layer, rank, cos_max, eps, out):
+def _doubled_of(near, P, T, arc, total, is_open, sid, layer, rank, cos_max, eps, self_gap, out):
     """Compiled test of :func:`drop_doubles`: out[i] = a sample near[i] (-1 pads) of a better-ranked
-    stroke of i's layer runs alongside P[i]."""
+    stroke of i's layer runs alongside P[i], or one of i's own stroke more than ``self_gap`` before it."""
     for i in range(P.shape[0]):
         for q in range(near.shape[1]):
             j = near[i, q]
             if j < 0:
                 break
-            if sid[j] == sid[i] or layer[j] != layer[i] or rank[j] >= rank[i]:
+            if layer[j] != layer[i]:
+                continue
+            if sid[j] == sid[i]:
+                # a stroke running back alongside itself (a fold too gradual to be a reversal): its
+                # later part, more than SELF_GAP tolerances further along, is the double
+                gap = arc[i] - arc[j]
+                if gap <= self_gap or (not is_open[i] and total[i] - gap <= self_gap):
+                    continue
+            elif rank[j] >= rank[i]:
                 continue
             if abs(T[i, 0] * T[j, 0] + T[i, 1] * T[j, 1]) < cos_max:
                 continue
@@ -656,14 +676,21 @@ def _remove_coincident(low: Strokes, L: _Samples, high: _Samples, tol, cos_max):
 # --- 2. merge --------------------------------------------------------------------------------------------
 
 
-def merge(S: Strokes, tolerance=0.5, merge_kinds=False) -> Strokes:
+def merge(S: Strokes, tolerance=0.5, merge_kinds=False, junctions=True) -> Strokes:
     """Join strokes whose ends lie within ``tolerance`` px, reversing them as needed.
 
     Only strokes of the same kind (and visibility) are joined, unless ``merge_kinds`` is True (or a
     label), which relabels every stroke ``MERGED_KIND`` (or that label) first: one layer. Ends are
-    paired greedily, nearest first (a KD-tree finds the candidate pairs); a chain whose last end meets
-    its first becomes a loop (a single stroke whose ends meet too, if it is longer than ``2 tolerance``).
-    Joined ends that coincide exactly are written once; otherwise both are kept.
+    paired greedily, best first: nearest, and of two as near the one that runs on straighter (a
+    turn of 180 degrees costs as much as ``tolerance`` of distance); a KD-tree finds the candidate
+    pairs. A chain whose last end meets its first becomes a loop (a single stroke whose ends meet too,
+    if it is longer than ``2 tolerance``). Joined ends that coincide exactly are written once;
+    otherwise both are kept.
+
+    With ``junctions``, a stroke that ends on the middle of another one of its layer (a T: a contour
+    that goes behind another, a branching crease network; :func:`lines3d.junctions.t_junctions`) is
+    drawn on from it: the other stroke is cut there, and the ending one joins the straighter of the
+    two halves. Halves that nothing joins are joined back.
     """
     tol = _tolerance(tolerance, "merge_tolerance", allow_none=False)
     if merge_kinds:
@@ -674,6 +701,13 @@ def merge(S: Strokes, tolerance=0.5, merge_kinds=False) -> Strokes:
         return S
     from . import grid2d
 
+    _, layer = np.unique(np.char.add(np.where(S.hidden, "h:", "v:").astype(str), S.kind.astype(str)),
+                         return_inverse=True)
+    layer = layer.reshape(-1)
+    group = None
+    if junctions and tol > 0:
+        S, group, layer = _split_at_junctions(S, tol, layer)
+        P = len(S)
     counts = S.counts
     is_open = ~S.closed & (counts > 0)
     ends = np.stack([S.offsets[:-1], S.offsets[1:] - 1], 1)  # point index of each end: 2 s, 2 s + 1
@@ -683,17 +717,29 @@ def merge(S: Strokes, tolerance=0.5, merge_kinds=False) -> Strokes:
     partner = np.full(2 * P, -1, np.int64)
     if len(pairs):
         a, b = eid[pairs[:, 0]], eid[pairs[:, 1]]
-        _, group = np.unique(np.char.add(np.where(S.hidden, "h:", "v:").astype(str), S.kind.astype(str)),
-                             return_inverse=True)
-        ok = group[a // 2] == group[b // 2]
+        ok = layer[a // 2] == layer[b // 2]
         lengths = S.lengths()
         self_pair = a // 2 == b // 2
         ok &= ~self_pair | ((counts[a // 2] >= 3) & (lengths[a // 2] > 2 * tol))
-        a, b = a[ok], b[ok]
+        if group is not None:  # the two halves of a cut are joined back only at the end
+            ok &= ~((group[a] >= 0) & (group[a] == group[b]))
+        out = _end_directions(S, ends)
+        straight = -(out[a] * out[b]).sum(axis=1)  # 1: the join runs straight on, -1: it folds back
+        ok &= straight >= FOLD  # a join never folds back (trim_reversals cuts folds)
+        a, b, straight = a[ok], b[ok], straight[ok]
         dist = np.linalg.norm(S.points[ends.reshape(-1)[a]] - S.points[ends.reshape(-1)[b]], axis=1)
-        for i in np.lexsort((b, a, dist)):
+        cost = dist + 0.5 * tol * (1.0 - straight)
+        for i in np.lexsort((b, a, cost)):
             if partner[a[i]] < 0 and partner[b[i]] < 0:
                 partner[a[i]], partner[b[i]] = b[i], a[i]
+    if group is not None and (group >= 0).any():
+        # halves of a cut that nothing joined: join them back
+        g = np.flatnonzero((group >= 0) & (partner < 0))
+        order = g[np.argsort(group[g], kind="stable")]
+        twin = (group[order[1:]] == group[order[:-1]])
+        for x, y in zip(order[:-1][twin], order[1:][twin]):
+            if partner[x] < 0 and partner[y] < 0:
+                partner[x], partner[y] = y, x
     if not (partner >= 0).any():
         return S
     visited = np.zeros(P, bool)
@@ -745,6 +791,71 @@ def merge(S: Strokes, tolerance=0.5, merge_kinds=False) -> Strokes:
         pieces.append(idx), closed.append(is_closed), kind.append(S.kind[seq[0][0]])
         hidden.append(S.hidden[seq[0][0]])
     return _gather(S, pieces, closed, kind, hidden)
+
+
+def _end_directions(S: Strokes, ends):
+    """(2 p, 2) unit outward directions of the strokes at their ends (0 for one-point strokes)."""
+    e = ends.reshape(-1)
+    inner = np.where(np.arange(len(e)) % 2 == 0, np.minimum(e + 1, np.repeat(S.offsets[1:] - 1, 2)),
+                     np.maximum(e - 1, np.repeat(S.offsets[:-1], 2)))
+    d = S.points[e] - S.points[inner]
+    n = np.linalg.norm(d, axis=1, keepdims=True)
+    return np.divide(d, n, out=np.zeros_like(d), where=n > 0)
+
+
+def _split_at_junctions(S: Strokes, tol, layer):
+    """Cut the strokes of ``S`` where another stroke's end meets their middle (within ``tol``).
+
+    Returns ``(strokes, group, layer)``: the new Strokes; ``group`` (2 p',) int64, for each end of a
+    new stroke made at a cut the cut's id (the two ends made there share it), -1 elsewhere; and the
+    new strokes' layers.
+    """
+    from .junctions import t_junctions
+
+    _, target, seg, t = t_junctions(S.points, S.offsets, S.closed, layer, tol, JUNCTION_MARGIN, JUNCTION_ANGLE)
+    if not len(target):
+        return S, None, layer
+    order = np.lexsort((t, seg))
+    target, seg, t = target[order], seg[order], t[order]
+    n = len(S.points)
+    X = S.points[seg] + t[:, None] * (S.points[seg + 1] - S.points[seg])
+    attrs = {k: np.concatenate([v, v[seg] + t * (v[seg + 1] - v[seg])]) for k, v in S.attrs.items()}
+    ext = Strokes(np.concatenate([S.points, X]), np.array([0, n + len(X)]), attrs, np.zeros(1, bool),
+                  np.array([MERGED_KIND], object), np.zeros(1, bool), np.concatenate([S.keep, np.ones(len(X), bool)]),
+                  S.size)
+    cuts = {}
+    for c, s in enumerate(target.tolist()):
+        cuts.setdefault(s, []).append(c)
+    pieces, closed, kind, hidden, groups, new_layer = [], [], [], [], [], []
+    for s in range(len(S)):
+        a, b = int(S.offsets[s]), int(S.offsets[s + 1])
+        if s not in cuts:
+            pieces.append(np.arange(a, b)), closed.append(S.closed[s]), groups.append((-1, -1))
+        else:
+            cs = cuts[s]
+            X_at = [n + c for c in cs]
+            if S.closed[s]:
+                ring = np.arange(a, b - 1)  # the loop's points without the repeated first one
+                for i, c in enumerate(cs):
+                    nxt = cs[(i + 1) % len(cs)]
+                    lo, hi = seg[c] + 1 - a, seg[nxt] + 1 - a  # ring positions after each cut
+                    body = ring[lo:hi] if hi > lo or (len(cs) > 1 and hi == lo and i + 1 < len(cs)) else \
+                        np.r_[ring[lo:], ring[:hi]]
+                    pieces.append(np.r_[X_at[i], body, n + nxt]), closed.append(False)
+                    groups.append((c, nxt))
+            else:
+                starts = [a] + [seg[c] + 1 for c in cs]
+                stops = [seg[c] + 1 for c in cs] + [b]
+                for i in range(len(cs) + 1):
+                    body = np.arange(starts[i], stops[i])
+                    head = [X_at[i - 1]] if i > 0 else []
+                    tail = [X_at[i]] if i < len(cs) else []
+                    pieces.append(np.r_[head, body, tail].astype(np.int64)), closed.append(False)
+                    groups.append((cs[i - 1] if i > 0 else -1, cs[i] if i < len(cs) else -1))
+        k = len(pieces) - len(kind)
+        kind.extend([S.kind[s]] * k), hidden.extend([S.hidden[s]] * k), new_layer.extend([layer[s]] * k)
+    out = _gather(ext, pieces, closed, kind, hidden)
+    return out, np.asarray(groups, np.int64).reshape(-1), np.asarray(new_layer, np.int64)
 
 
 # --- 3. drop short ---------------------------------------------------------------------------------------
@@ -1485,6 +1596,11 @@ def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolera
         S = timed("drop_short", drop_short, S, opts["min_length"])
     if opts["reversal_tolerance"]:
         S = timed("reversals", trim_reversals, S, opts["reversal_tolerance"])
+        if opts["merge_tolerance"] is not None or merge_kinds:
+            # what a cut at a fold leaves starts beside the line it folded back along: join it there,
+            # and cut the folds those joins make
+            S = timed("merge", merge, S, opts["merge_tolerance"] or 0.0, merge_kinds)
+            S = timed("reversals", trim_reversals, S, opts["reversal_tolerance"])
         if opts["min_length"]:
             S = drop_short(S, opts["min_length"])
     if opts["simplify_tolerance"] is not None:

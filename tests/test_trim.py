@@ -201,3 +201,95 @@ def test_a_capped_cylinder_has_one_closed_contour_through_its_rims():
     rim = np.abs(np.abs(P[:, 2]) - 1) < 1e-9
     assert np.all(ruling | rim) and np.all(r <= 1 + 1e-9)
     assert ruling.any() and (P[rim, 2] > 0).any() and (P[rim, 2] < 0).any()
+
+
+# --- T-junctions: a stroke that ends on another is drawn on from it ----------------------------------------
+def _T(gap=0.5, angle=90.0):
+    """A horizontal stroke from (0, 0) to (100, 0) and one that ends ``gap`` px above its middle, coming
+    in at ``angle`` degrees from 40 px away."""
+    from lines3d.plot import Strokes
+
+    h = np.c_[np.linspace(0, 100, 51), np.zeros(51)]
+    a = np.radians(angle)
+    t = np.linspace(40, 0, 21)[:, None]
+    v = np.array([50.0, gap]) + t * np.array([np.cos(a), np.sin(a)])
+    return Strokes.from_list([h, v], kind=["contours", "contours"])
+
+
+def test_t_junctions_find_the_end_on_the_middle_of_the_other():
+    from lines3d.junctions import t_junctions
+
+    S = _T()
+    end, target, seg, t = t_junctions(S.points, S.offsets, S.closed, np.zeros(2, int), 1.0)
+    assert end.tolist() == [3] and target.tolist() == [0]  # the last end of stroke 1 meets stroke 0
+    x = S.points[seg[0]] + t[0] * (S.points[seg[0] + 1] - S.points[seg[0]])
+    np.testing.assert_allclose(x, [50.0, 0.0], atol=1e-12)
+    # too far, too near the other's end, or coming in alongside: no T
+    for S, kw in ((_T(gap=1.5), {}), (_T(angle=10.0), {"min_angle": 30.0})):
+        assert len(t_junctions(S.points, S.offsets, S.closed, np.zeros(2, int), 1.0, **kw)[0]) == 0
+    S = _T()
+    assert len(t_junctions(S.points, S.offsets, S.closed, np.zeros(2, int), 1.0, margin=60.0)[0]) == 0
+    # another layer does not meet it
+    assert len(t_junctions(S.points, S.offsets, S.closed, np.array([0, 1]), 1.0)[0]) == 0
+
+
+@pytest.mark.parametrize("angle, joined", [(60.0, 90.0 / 2 + 40), (120.0, 50.0 + 40)])
+def test_merge_draws_a_t_on_into_the_straighter_half(angle, joined):
+    """The stroke ending on the middle of the horizontal one joins the half it runs on into (for a
+    60 degree approach from the right the left half, 50 px; for 120 degrees the right half): two
+    strokes, 90 px and 50 px, and the same drawn length."""
+    from lines3d.plot import merge
+
+    S = _T(angle=angle)
+    M = merge(S, 1.134)
+    assert len(M) == 2
+    np.testing.assert_allclose(sorted(M.lengths()), [50.0, 90.0 + 0.5], atol=1e-9)
+    assert M.lengths().sum() == pytest.approx(S.lengths().sum() + 0.5)  # the 0.5 px gap is bridged
+
+
+def test_merge_joins_a_spur_into_a_loop_and_halves_nothing_joins_back():
+    """A loop with a spur ending on it becomes one open stroke (loop + spur); a loop met by nothing stays
+    a loop, and so does a stroke whose T is in another layer."""
+    from lines3d.plot import Strokes, merge
+
+    t = np.linspace(0, 2 * np.pi, 65)
+    loop = np.c_[50 * np.cos(t), 50 * np.sin(t)]
+    loop[-1] = loop[0]
+    spur = np.c_[np.linspace(0, 49.5, 20), np.zeros(20)]
+    M = merge(Strokes.from_list([loop, spur], kind=["contours"] * 2, closed=[True, False]), 1.134)
+    assert len(M) == 1 and not M.closed[0]
+    L = Strokes.from_list([loop, spur], kind=["contours"] * 2, closed=[True, False]).lengths()
+    assert M.lengths()[0] == pytest.approx(L.sum() + 0.5, abs=1e-3)  # the bridge to the 64-gon: 0.5 px
+    M = merge(Strokes.from_list([loop, spur], kind=["contours", "creases"], closed=[True, False]), 1.134)
+    assert len(M) == 2 and M.closed.sum() == 1
+
+
+def test_merge_never_folds_a_join_back():
+    """Two strokes whose ends meet but that would fold back on each other (a turn of 170 degrees) stay
+    apart; at a right angle they join."""
+    from lines3d.plot import Strokes, merge
+
+    a = np.c_[np.linspace(0, 50, 26), np.zeros(26)]
+    for angle, n in ((170.0, 2), (90.0, 1)):
+        r = np.radians(180.0 - angle)
+        b = np.array([50.0, 0.0]) + np.linspace(0, 40, 21)[:, None] * np.array([-np.cos(r), np.sin(r)])
+        assert len(merge(Strokes.from_list([a, b], kind=["contours"] * 2), 1.134)) == n, angle
+
+
+def test_drop_doubles_draws_a_stroke_that_runs_back_alongside_itself_once():
+    """A U-shaped stroke whose arms are 0.5 px apart over 60 px: its later arm is the double of its
+    earlier one and goes (beyond the SELF_GAP tolerances round the bend); arms 3 px apart both stay."""
+    from lines3d.plot import Strokes, drop_doubles
+
+    for gap, kept in ((0.5, 1), (3.0, 0)):
+        x = np.linspace(0, 60, 121)
+        t = np.linspace(-np.pi / 2, np.pi / 2, 9)
+        bend = np.c_[60 + 0.5 * gap * np.cos(t), 0.5 * gap * np.sin(t)]
+        U = np.vstack([np.c_[x, np.full_like(x, -gap / 2)], bend[1:-1], np.c_[x[::-1], np.full_like(x, gap / 2)]])
+        S = Strokes.from_list([U], kind=["contours"])
+        out = drop_doubles(S, 1.0)
+        drawn = out.lengths().sum()
+        if kept:  # about one arm and the bend are left
+            assert 60.0 <= drawn <= 60.0 + 4 * 1.0 + np.pi * gap, drawn
+        else:
+            assert drawn == pytest.approx(S.lengths().sum())

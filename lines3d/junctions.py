@@ -1,0 +1,112 @@
+"""T-junctions of 2-D strokes: where a stroke ends on the middle of another one.
+
+A contour that passes behind another ends on it; a crease network branches. At such a T the stroke
+that ends can be drawn on from the one it meets, if that one is cut there: :func:`t_junctions` finds
+the places, and :func:`lines3d.plot.merge` cuts and joins. Everything here works on plain arrays of
+image points, so the module knows nothing of :class:`lines3d.plot.Strokes`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: Candidate points looked at around each stroke end.
+NEIGHBOURS = 16
+
+
+def t_junctions(points, offsets, closed, layer, tol, margin=0.0, min_angle=0.0):
+    """The open stroke ends that lie within ``tol`` of the inside of another stroke of their layer.
+
+    Parameters
+    ----------
+    points : (n, 2) float
+        The strokes' points, stroke after stroke.
+    offsets : (p + 1,) int
+        Stroke i is ``points[offsets[i]:offsets[i + 1]]``.
+    closed : (p,) bool
+        Loops (their last point repeats their first).
+    layer : (p,) int
+        Strokes of one layer only meet strokes of that layer.
+    tol : float
+        Largest distance (px) from the end to the other stroke.
+    margin : float
+        Least length (px, along the stroke) between the meeting point and an open target's ends: a
+        cut nearer an end would leave a stub.
+    min_angle : float
+        Least angle (degrees) between the ending stroke's last step and the segment it meets: a stroke
+        that runs in alongside another doubles it rather than meets it.
+
+    Returns
+    -------
+    end : (k,) int64
+        The end: ``2 s`` for the first point of stroke s, ``2 s + 1`` for its last.
+    target : (k,) int64
+        The stroke it meets.
+    segment : (k,) int64
+        Index into ``points`` of the first point of the segment of ``target`` it meets.
+    t : (k,) float
+        Where on that segment, in [0, 1].
+
+    The meeting point is at least ``max(tol, margin)`` (along the stroke) from an open target's ends,
+    and the end more than ``tol`` from them (there an end-to-end join does instead). Each end meets at
+    most one stroke, the nearest.
+    """
+    from . import grid2d
+
+    points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
+    offsets = np.asarray(offsets, np.int64)
+    p = len(offsets) - 1
+    counts = np.diff(offsets)
+    empty = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))
+    is_open = ~np.asarray(closed, bool) & (counts >= 2)
+    if p < 2 or not is_open.any() or len(points) < 2:
+        return empty
+    sid = np.repeat(np.arange(p), counts)
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    same = sid[1:] == sid[:-1]
+    seg = np.where(same, seg, 0.0)
+    arc = np.r_[0.0, np.cumsum(seg)]
+    arc -= arc[offsets[sid]]  # arc length of each point along its stroke
+    total = np.zeros(p)
+    total[counts > 0] = arc[offsets[1:][counts > 0] - 1]
+    ends = np.stack([offsets[:-1], offsets[1:] - 1], 1)  # (p, 2) point index of each end
+    eid = np.flatnonzero(np.repeat(is_open, 2))
+    E = points[ends.reshape(-1)[eid]]
+    reach = tol + 0.5 * (float(seg.max()) if len(seg) else 0.0)
+    _, near = grid2d.knn(grid2d.build(points, min_cell=tol), E, NEIGHBOURS, reach * (1 + 1e-9))
+    # each candidate point j gives the segments (j - 1, j) and (j, j + 1) of its stroke
+    q, k = near.shape
+    j = np.repeat(near[:, :, None], 2, axis=2) + np.array([-1, 0])  # first point of each segment
+    ok = (near[:, :, None] >= 0) & (j >= 0) & (j < len(points) - 1)
+    jc = np.clip(j, 0, len(points) - 2)
+    ok &= same[jc] & (sid[jc] != (eid // 2)[:, None, None])
+    ok &= np.asarray(layer)[sid[jc]] == np.asarray(layer)[eid // 2][:, None, None]
+    A, B = points[jc], points[jc + 1]
+    d = B - A
+    L2 = (d * d).sum(axis=3)
+    w = E[:, None, None, :] - A
+    t = np.clip(np.divide((w * d).sum(axis=3), L2, out=np.zeros_like(L2), where=L2 > 0), 0.0, 1.0)
+    dist = np.linalg.norm(w - t[..., None] * d, axis=3)
+    at = arc[jc] + t * seg[jc]
+    target = sid[jc]
+    room = max(tol, margin)
+    inside = ~is_open[target] | ((at >= room) & (at <= total[target] - room))
+    # an end within tol of one of an open target's ends is an end-to-end join, not a T
+    for side in (0, 1):
+        tip = points[ends[target, side]]
+        inside &= ~is_open[target] | (np.linalg.norm(E[:, None, None, :] - tip, axis=3) > tol)
+    # the ending stroke's direction at its end (from its neighbouring point)
+    e_pt = ends.reshape(-1)[eid]
+    prev = np.where(eid % 2 == 0, np.minimum(e_pt + 1, ends[eid // 2, 1]), np.maximum(e_pt - 1, ends[eid // 2, 0]))
+    u = points[e_pt] - points[prev]
+    u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-300)
+    cos = np.abs((u[:, None, None, :] * d).sum(axis=3)) / np.maximum(np.sqrt(L2), 1e-300)
+    steep = cos <= np.cos(np.radians(min_angle))
+    dist = np.where(ok & inside & steep & (dist <= tol), dist, np.inf).reshape(q, 2 * k)
+    best = np.argmin(dist, axis=1)
+    hit = np.isfinite(dist[np.arange(q), best])
+    if not hit.any():
+        return empty
+    rows = np.flatnonzero(hit)
+    pick = best[rows]
+    return (eid[rows].astype(np.int64), target.reshape(q, -1)[rows, pick].astype(np.int64),
+            jc.reshape(q, -1)[rows, pick].astype(np.int64), t.reshape(q, -1)[rows, pick])
