@@ -19,8 +19,9 @@ OPTIONS = {
     "smoothing": ("auto", "smoothing width of the curvature tensor and its derivative, in mean edge lengths "
                           "(0: none); auto: from the mesh's noise, its small features and the size of a pixel "
                           "on it (lines3d.scale)"),
-    "contour_smoothing": (0.0, "smoothing width of the normals that contours are found from, in pixels of the "
-                               "drawing (0: none): bumps smaller than that do not break the contours"),
+    "contour_smoothing": ("auto", "smoothing width of the normals that contours are found from, in pixels of "
+                                  "the drawing (0: none): bumps narrower do not break the contours; auto: the "
+                                  "curvature's smoothing, at most 3 px"),
     "sc_threshold": (0.01, "suggestive contours: keep tan(theta) D_w kr > t / fs^2 (DeCarlo 2004)"),
     "ridge_threshold": (0.1, "ridges and valleys: keep |k1| > t / fs (Ohtake 2004)"),
     "ar_threshold": (0.1, "apparent ridges: keep q1^2 > t / fs^2 (Judd 2007)"),
@@ -64,11 +65,12 @@ def _check_options(options):
     for key, value in options.items():
         if key not in DEFAULTS:
             raise OptionError(f"unknown option {key!r}; known options: {', '.join(DEFAULTS)}")
-        if key == "smoothing" and isinstance(value, str) and value.strip().lower() == AUTO:
+        if key in ("smoothing", "contour_smoothing") and isinstance(value, str) and value.strip().lower() == AUTO:
             out[key] = AUTO
         else:
-            out[key] = nonnegative(value, key, "a number of mean edge lengths or 'auto'" if key == "smoothing"
-                                   else "a number")
+            unit = {"smoothing": "a number of mean edge lengths or 'auto'",
+                    "contour_smoothing": "a number of pixels or 'auto'"}.get(key, "a number")
+            out[key] = nonnegative(value, key, unit)
     if out["min_strength"] > 1:
         raise OptionError(f"min_strength must be in [0, 1], got {out['min_strength']!r}")
     if not 0 < out["crease_angle"] <= 180:

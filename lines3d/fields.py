@@ -9,6 +9,9 @@ import numpy as np
 SC_FADE = 0.03
 #: Least smoothing (mean edge lengths) of the curvature whose kr sign trims the contours.
 CONTOUR_KR_SMOOTHING = 2.0
+#: The automatic smoothing of the contour normals is at most this many pixels: a wider one moves the
+#: contour visibly off the outline.
+CONTOUR_SMOOTHING_CAP = 3.0
 #: The smoothing of the contour normals is rounded to a multiple of this many mean edge lengths.
 CONTOUR_SIGMA_STEP = 0.25
 
@@ -82,13 +85,17 @@ class ViewFields:
     @cached_property
     def contour_sigma(self):
         """World width of the smoothing of the contour normals: ``contour_smoothing`` pixels at the
-        depth of the mesh's centre, rounded to a multiple of ``CONTOUR_SIGMA_STEP`` mean edge lengths
-        (so nearby views share one cached field); 0 under that step."""
-        px = self.options.get("contour_smoothing", 0.0)
-        if not px:
+        depth of the mesh's centre, or with ``"auto"`` the curvature's ``smoothing`` (mean edge lengths)
+        but at most ``CONTOUR_SMOOTHING_CAP`` pixels; rounded to a multiple of ``CONTOUR_SIGMA_STEP``
+        mean edge lengths (so nearby views share one cached field), 0 under that step."""
+        o, h = self.options, self.surface.mean_edge_length
+        if o.get("contour_smoothing", 0.0) == "auto":
+            width = min(float(o["smoothing"]) * h, CONTOUR_SMOOTHING_CAP * self.pixel)
+        else:
+            width = float(o.get("contour_smoothing", 0.0)) * self.pixel
+        if not width or h <= 0:
             return 0.0
-        h = self.surface.mean_edge_length
-        return CONTOUR_SIGMA_STEP * h * round(px * self.pixel / (CONTOUR_SIGMA_STEP * h)) if h > 0 else 0.0
+        return CONTOUR_SIGMA_STEP * h * round(width / (CONTOUR_SIGMA_STEP * h))
 
     @cached_property
     def pixel(self):
