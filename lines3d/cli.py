@@ -59,6 +59,16 @@ def _size(text):
     return w, h
 
 
+def _glb_limits(text):
+    from .errors import OptionError
+    from .glb import Limits
+
+    try:
+        return Limits.parse(text)
+    except OptionError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def build_parser():
     from .drawing import OPTIONS, OUTPUT_FORMATS, kinds
     from .examples import NAMES
@@ -140,6 +150,9 @@ def build_parser():
                    help="neither read nor write the disk cache of precomputed mesh fields")
     d.add_argument("--cache-dir", help="folder of that disk cache (default: $LINES3D_CACHE_DIR, else ~/.cache/lines3d; "
                                        "$LINES3D_CACHE_SIZE bounds it, default 1G, 0 turns it off)")
+    d.add_argument("--glb-limits", type=_glb_limits, default=None, metavar="NAME=N[,NAME=N]",
+                   help="bounds on a .glb file: nodes (default 100000), depth (256), instances (10000), "
+                        "triangles of the flattened scene (20000000)")
     sub.add_parser("kinds", help="list the line kinds")
     return p
 
@@ -220,9 +233,10 @@ def _process_options(args) -> dict:
             "order_strokes": not args.no_order}
 
 
-#: Options left out of the recorded command: where files go (the cache too), and how the run reports.
+#: Options left out of the recorded command: where files go (the cache too), how the run reports, and
+#: the bounds on input files (they change what is refused, never what is drawn).
 _NOT_RECORDED = {"meshes", "example", "output", "keep_going", "verbose", "no_progress", "help", "_draw_parser",
-                 "style_obj", "page_obj", "command", "no_cache", "cache_dir"}
+                 "style_obj", "page_obj", "command", "no_cache", "cache_dir", "glb_limits"}
 
 
 def _command(args, label, path) -> list:
@@ -290,7 +304,7 @@ def _draw_one(args, label, path, output, progress):
 
     progress.stage(f"{os.path.basename(label)}: loading")
     cache = _cache_option(args)
-    mesh = lines3d.examples.mesh(label) if path is None else lines3d.load(path, cache=cache)
+    mesh = lines3d.examples.mesh(label) if path is None else lines3d.load(path, cache=cache, glb_limits=args.glb_limits)
     cam = _camera(args, mesh)
     options = {name: getattr(args, name) for name in _option_names()}
     progress.stage(f"{os.path.basename(label)}: drawing")

@@ -1078,7 +1078,7 @@ def _from_trimesh(obj) -> Mesh:
 FORMATS = ("obj", "ply", "off", "stl", "glb")
 
 
-def load(path, cache=None) -> Mesh:
+def load(path, cache=None, *, glb_limits=None) -> Mesh:
     """Load a triangle mesh file (.obj, .ply, .off, .stl or .glb), keeping the vertex order.
 
     ``cache``: keep the repair, smooth surfaces and curvature in a disk cache (see
@@ -1091,11 +1091,17 @@ def load(path, cache=None) -> Mesh:
     :meth:`~Mesh.cleaned`: identical positions welded (STL soups, texture seams), degenerate
     and duplicated faces dropped, windings made coherent; each change is logged.
 
+    The file is read once: the bytes hashed for the cache are the bytes parsed, so a file
+    rewritten meanwhile can neither crash the process nor be stored under another version's key.
+
+    ``glb_limits``: a :class:`lines3d.glb.Limits` bounding a .glb file's nodes, tree depth, mesh
+    instances and flattened triangles (None: its defaults).
+
     Raises
     ------
     MeshFileError
-        A missing, empty, unreadable, truncated or unsupported file, or one that holds no
-        valid triangle mesh; the message names the file.
+        A missing, empty, unreadable, truncated or unsupported file, one that holds no
+        valid triangle mesh, or a .glb past ``glb_limits``; the message names the file.
     """
     path = os.fspath(path)
     if not os.path.exists(path):
@@ -1107,17 +1113,19 @@ def load(path, cache=None) -> Mesh:
         shown = f".{ext}" if ext else "no extension"
         raise MeshFileError(f"unsupported mesh format ({shown}): {path}; lines3d reads "
                             + ", ".join("." + f for f in FORMATS))
-    from . import diskcache
+    from . import diskcache, glb
 
     store = diskcache.resolve(cache)
+    data = _read_file(path)  # once: the bytes hashed are the bytes parsed (no mmap of a file that can change)
+    if ext == "glb":  # its bounds hold for a cached file too
+        glb.check(path, glb.header(path, data), glb_limits)
     file_key = None
-    if store is not None:  # the mesh of these very bytes, stored by an earlier load: no parse, no copy
-        file_key = store.key("file", _file_digest(path), format=ext, readers=_reader_versions())
+    if store is not None:  # the mesh of these very bytes, stored by an earlier load: no parse
+        file_key = store.key("file", _bytes_digest(path, data), format=ext, readers=_reader_versions())
         mesh = _from_file_entry(store, file_key)
         if mesh is not None:
             return mesh.cleaned()
-    data = _read_file(path)
-    mesh = _parse(path, ext, data)
+    mesh = _parse(path, ext, data, glb_limits)
     mesh.use_cache(store)
     try:
         cleaned = mesh.cleaned()
@@ -1164,34 +1172,56 @@ def _unreadable(path, exc=None):
 
 
 def _read_file(path):
-    """The bytes of a mesh file; :func:`_unreadable` when it cannot be read or is empty."""
+    """The bytes of a mesh file; :func:`_unreadable` when it cannot be read or is empty.
+
+    A plain read, never a memory map: a map of a file that another process truncates meanwhile
+    kills the reader with SIGBUS. The file's :func:`_identity` is kept for :func:`_bytes_digest`.
+    """
     try:
         with open(path, "rb") as fh:
+            st = os.fstat(fh.fileno())
             data = fh.read()
     except OSError as exc:
         raise _unreadable(path, exc) from None
     if not data:
         raise _unreadable(path)
+    _IDENTITIES[path] = _identity(st)
     return data
 
 
-def _file_digest(path):
-    """Hex hash of a mesh file's bytes, hashed from a memory map in one call: a cached load never
-    copies the file (20 MB of fresh memory at 1M faces), and the hash runs without the GIL throughout
-    (the CLI imports numba beside it). :func:`_unreadable` as :func:`_read_file`."""
-    import mmap
+#: path -> the _identity of the file as _read_file last opened it
+_IDENTITIES = {}
 
+
+def _bytes_digest(path, data):
+    """Hex hash of ``data``, the bytes :func:`_read_file` read from ``path`` (hashlib releases the GIL
+    while it hashes them: the CLI imports numba beside it); noted in ``_DIGESTS`` for
+    :func:`_in_disk_cache`."""
+    digest = hashlib.blake2b(data, digest_size=20).hexdigest()
+    if path in _IDENTITIES:
+        _DIGESTS[path] = (_IDENTITIES[path], digest)
+    return digest
+
+
+def _file_digest(path):
+    """Hex hash of a mesh file's bytes, read in 1 MB pieces (no copy of the whole file, and no memory
+    map, which a concurrent truncation turns into SIGBUS). :func:`_unreadable` as :func:`_read_file`.
+    For :func:`_in_disk_cache`'s guess only: a file changed while it is hashed gives a digest of no
+    version, which finds no entry."""
+    h = hashlib.blake2b(digest_size=20)
+    buf = bytearray(1 << 20)
     try:
-        with open(path, "rb") as fh:
+        with open(path, "rb", buffering=0) as fh:
             st = os.fstat(fh.fileno())
             if st.st_size == 0:
                 raise _unreadable(path)
-            with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
-                digest = hashlib.blake2b(mm, digest_size=20).hexdigest()
-            _DIGESTS[path] = (_identity(st), digest)
-            return digest
+            while n := fh.readinto(buf):
+                h.update(memoryview(buf)[:n])
     except OSError as exc:
         raise _unreadable(path, exc) from None
+    digest = h.hexdigest()
+    _DIGESTS[path] = (_identity(st), digest)
+    return digest
 
 
 _READERS = None
@@ -1226,12 +1256,15 @@ def _from_file_entry(store, key):
     return store.load(key, build)
 
 
-def _parse(path, ext, data) -> Mesh:
+def _parse(path, ext, data, glb_limits=None) -> Mesh:
     """The Mesh (not yet cleaned) in a file's bytes; MeshFileError naming ``path`` if there is none."""
-    if ext == "glb":
-        _check_glb(path, data)
-    fast = _read_binary_ply(path, data) if ext == "ply" else None
-    if fast is not None:  # a plain binary PLY of triangles: numpy alone, without importing trimesh (~2 s)
+    if ext == "glb":  # flattened by lines3d itself, within glb_limits (trimesh's Scene is not built)
+        from . import glb
+
+        fast = glb.read(path, data, glb_limits)
+    else:
+        fast = _read_binary_ply(path, data) if ext == "ply" else None
+    if fast is not None:  # a GLB, or a plain binary PLY of triangles: numpy alone, without trimesh's loader (~2 s)
         try:
             return Mesh._of(*fast)
         except MeshError as exc:
@@ -1334,27 +1367,6 @@ def weld(mesh: Mesh) -> Mesh:
     if np.array_equal(F, mesh.faces):
         return mesh
     return Mesh._of(mesh.vertices, F)
-
-
-def _check_glb(path, data):
-    """Refuse a binary glTF whose buffers or images live in other files: only its own bytes are read."""
-    import json
-    import struct
-
-    try:
-        magic, _, _ = struct.unpack_from("<4sII", data, 0)
-        length, kind = struct.unpack_from("<I4s", data, 12)
-        if magic != b"glTF" or kind != b"JSON":
-            raise ValueError("no glTF header")
-        doc = json.loads(data[20:20 + length].decode("utf-8"))
-    except (struct.error, ValueError, UnicodeDecodeError) as exc:
-        raise MeshFileError(f"cannot read mesh file {path}: not a valid GLB file ({exc})") from None
-    for group in ("buffers", "images"):
-        for item in doc.get(group, []) if isinstance(doc, dict) else []:
-            uri = item.get("uri") if isinstance(item, dict) else None
-            if isinstance(uri, str) and not uri.startswith("data:"):
-                raise MeshFileError(f"mesh file {path} refers to another file ({uri[:60]!r}); lines3d only "
-                                    "reads self-contained files")
 
 
 # a face line holding the index 0 (the literal "\nf" prefix makes the scan fast: ~20 ms per MB)
