@@ -186,3 +186,110 @@ def test_limits_are_checked_and_parsed():
         with pytest.raises(OptionError) as e:
             glb.Limits.parse(text)
         assert str(e.value) == words
+
+
+# === 3. a mesh file rewritten while it is read ======================================================
+def _ply(path, V, F):
+    import trimesh
+
+    trimesh.Trimesh(V, F, process=False).export(path)
+    return open(path, "rb").read()
+
+
+def test_a_file_rewritten_after_its_read_is_stored_under_its_own_bytes(tmp_path, monkeypatch):
+    """An edit right after lines3d opened the file (which used to be between the hash and the read):
+    the mesh read is the one the cache stores, under the key of the bytes read, never the new
+    mesh under the old key (which made the old file later load silently wrong)."""
+    from lines3d import diskcache, mesh as mesh_module
+
+    import meshes
+
+    a, b = meshes.sphere(1.0, 2), meshes.torus(nu=24, nv=12)
+    path = tmp_path / "m.ply"
+    bytes_b = _ply(tmp_path / "b.ply", *b)
+    bytes_a = _ply(path, *a)
+    opened = []
+
+    class Rewritten:  # the file as open() gives it, rewritten with mesh b when it is closed the first time
+        def __init__(self, name, *args, **kw):
+            self.fh = open(name, *args, **kw)
+            self.name = os.fspath(name)
+
+        def __getattr__(self, attr):
+            return getattr(self.fh, attr)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.fh.close()
+            if self.name == str(path) and not opened:
+                opened.append(self.name)
+                with open(path, "wb") as fh:
+                    fh.write(bytes_b)
+
+    monkeypatch.setattr(mesh_module, "open", Rewritten, raising=False)
+    cache = diskcache.DiskCache(tmp_path / "cache")
+    got = lines3d.load(path, cache=cache)
+    monkeypatch.undo()
+    diskcache.flush()
+    assert opened == [str(path)] and open(path, "rb").read() == bytes_b  # the edit happened
+    assert len(got.faces) == len(a[1])  # the mesh of the bytes read
+    # the cache holds the parsed file under a's bytes only; then b's file loads as b, and a's as a
+    assert [n for n in os.listdir(cache.directory) if n.endswith(".npz")]
+    assert len(lines3d.load(path, cache=cache).faces) == len(b[1])
+    path.write_bytes(bytes_a)
+    hits = cache.hits
+    assert np.array_equal(lines3d.load(path, cache=cache).faces, got.faces)
+    assert cache.hits > hits  # from the entry stored under a's bytes: it holds a
+
+
+_TRUNCATING = r"""
+import os, sys, threading, time, lines3d
+from lines3d.errors import MeshFileError
+path, a, b = sys.argv[1], open(sys.argv[2], 'rb').read(), open(sys.argv[3], 'rb').read()
+stop = threading.Event()
+
+def rewrite():  # truncate and rewrite the file in place, over and over
+    while not stop.is_set():
+        for data in (a, b):
+            with open(path, 'r+b') as fh:
+                fh.truncate(len(data) // 3)
+                fh.seek(0)
+                fh.write(data)
+                fh.truncate(len(data))
+            time.sleep(0.01)  # whole for a while: some loads read one version whole
+
+t = threading.Thread(target=rewrite)
+t.start()
+sizes, errors = set(), 0
+try:
+    for i in range(int(sys.argv[5])):
+        try:
+            sizes.add(len(lines3d.load(path, cache=sys.argv[4]).faces))
+        except MeshFileError:
+            errors += 1
+finally:
+    stop.set()
+    t.join()
+print(sorted(sizes), errors)
+"""
+
+
+def test_a_file_truncated_and_rewritten_during_loads_never_kills_the_process(tmp_path):
+    """The file was hashed through mmap: a truncation meanwhile killed the process with SIGBUS (3 of 6
+    runs in the issue). Each load now gives one of the two meshes or a MeshFileError."""
+    import meshes
+
+    a, b = meshes.sphere(1.0, 5), meshes.torus(nu=200, nv=80)
+    _ply(tmp_path / "a.ply", *a)
+    _ply(tmp_path / "b.ply", *b)
+    path = tmp_path / "m.ply"
+    path.write_bytes((tmp_path / "a.ply").read_bytes())
+    r = subprocess.run([sys.executable, "-c", _TRUNCATING, path, tmp_path / "a.ply", tmp_path / "b.ply",
+                        tmp_path / "cache", "200"], capture_output=True, text=True, env=_env(), timeout=300)
+    assert r.returncode == 0, (r.returncode, r.stderr[-2000:])
+    sizes, errors = r.stdout.split("]")
+    faces = {int(s) for s in sizes.strip("[ ").split(",") if s.strip()}
+    assert faces <= {len(a[1]), len(b[1])} and faces, r.stdout
+    print(f"loads: meshes of {sorted(faces)} faces, {errors.strip()} clean errors of 200")
