@@ -15,7 +15,13 @@ precompute is several seconds). Entries are ``.npz`` files of plain arrays, read
   and the process waits for the thread before it exits);
 - bounded: after each write the least recently used entries (by modification time, which a
   hit refreshes) are deleted until the folder holds at most ``limit`` bytes;
-- checked on read: a corrupt, truncated or foreign file counts as a miss and is deleted.
+- checked on read: a corrupt, truncated or foreign file counts as a miss and is deleted;
+- kept apart from the user's files: the cache writes, and ever deletes, only files named like its
+  own (``<40 hex digits>.npz`` entries and ``.<40 hex digits>.*.tmp`` writes in progress), and only
+  in a folder marked as its own by the file :data:`MARKER`. A folder is marked when the cache
+  creates it, or finds it empty or holding nothing but such files; one that holds anything else
+  is refused with an OptionError (a ``--cache-dir`` pointed at the user's results folder must not
+  evict the user's ``.npz`` files).
 
 Where: ``$LINES3D_CACHE_DIR``, else ``$XDG_CACHE_HOME/lines3d``, else ``~/.cache/lines3d``.
 Size: ``$LINES3D_CACHE_SIZE`` bytes (suffixes K, M, G; default 1G); ``0`` turns the cache off.
@@ -57,6 +63,13 @@ DEFAULT_LIMIT = 1 << 30
 
 #: A temporary file this old (seconds) is a write that its process never finished: evict deletes it.
 STALE_TMP_SECONDS = 3600
+
+#: The file that marks a folder as a lines3d disk cache (its text says so).
+MARKER = ".lines3d-cache"
+
+#: Names of the files the cache writes: entries (a key and .npz) and writes in progress (mkstemp's).
+_ENTRY_NAME = re.compile(r"[0-9a-f]{40}\.npz")
+_TEMP_NAME = re.compile(r"\.[0-9a-f]{40}\.[A-Za-z0-9_]+\.tmp")
 
 #: Entries queued by :meth:`DiskCache.put_later`: path -> (cache, key, arrays), written in order by one
 #: background thread (:func:`flush` waits for it).
@@ -104,6 +117,11 @@ class DiskCache:
     ----------
     hits, misses, writes, rejected : int
         Counters since creation (``rejected``: unreadable entries that were deleted).
+
+    Raises
+    ------
+    OptionError
+        ``directory`` exists and holds files the cache did not write, and no :data:`MARKER`.
     """
 
     def __init__(self, directory=None, limit=None):
@@ -112,6 +130,26 @@ class DiskCache:
         if self.limit < 0:
             raise OptionError(f"cache limit must be >= 0 bytes, got {self.limit}")
         self.hits = self.misses = self.writes = self.rejected = 0
+        foreign = self._claim()
+        if foreign:
+            more = f" and {len(foreign) - 1} more" if len(foreign) > 1 else ""
+            raise OptionError(f"cache folder {self.directory} holds files lines3d did not write ({foreign[0]!r}{more}); "
+                              "give an empty folder, or one lines3d made, as the cache folder")
+
+    def _claim(self):
+        """Mark the folder as this cache's own (:data:`MARKER`) if it is empty or holds only files named
+        like the cache's. Returns the names of the other files, sorted ([] when the folder is ours,
+        missing, or cannot be listed: then writes fail, and are logged, as before)."""
+        try:
+            names = os.listdir(self.directory)
+        except OSError:
+            return []
+        if MARKER in names:
+            return []
+        foreign = sorted(n for n in names if not _own(n))
+        if not foreign:
+            _mark(self.directory)
+        return foreign
 
     def __repr__(self):
         return f"DiskCache({self.directory!r}, limit={self.limit})"
@@ -195,7 +233,9 @@ class DiskCache:
             return False
         tmp = None
         try:
-            os.makedirs(self.directory, exist_ok=True)
+            if not os.path.isdir(self.directory):
+                os.makedirs(self.directory, exist_ok=True)
+                _mark(self.directory)
             fd, tmp = tempfile.mkstemp(prefix=f".{key}.", suffix=".tmp", dir=self.directory)
             with os.fdopen(fd, "wb") as fh:
                 np.savez(fh, __key__=np.array(key), **arrays)
@@ -245,13 +285,16 @@ class DiskCache:
         return _entries(self._files())
 
     def _files(self):
-        """[(path, bytes, mtime)] of every file in the folder (entries and temporary files)."""
+        """[(path, bytes, mtime)] of the cache's own files in its folder (entries and temporary files);
+        none if the folder is not marked as its own and holds other files (:meth:`_claim`)."""
         out = []
         try:
             names = os.listdir(self.directory)
         except OSError:
             return out
-        for name in names:
+        if MARKER not in names and self._claim():  # a folder that became another's: touch nothing
+            return out
+        for name in filter(_own, names):
             p = os.path.join(self.directory, name)
             try:
                 st = os.stat(p)
@@ -269,7 +312,7 @@ class DiskCache:
         files = self._files()  # one listing for both
         stale = time.time() - STALE_TMP_SECONDS
         for path, _, mtime in files:
-            if os.path.basename(path).startswith(".") and path.endswith(".tmp") and mtime < stale:
+            if path.endswith(".tmp") and mtime < stale:
                 _remove(path)
         entries = _entries(files)
         total = sum(e[1] for e in entries)
@@ -280,9 +323,24 @@ class DiskCache:
             total -= size
 
     def clear(self):
-        """Delete every entry."""
+        """Delete every entry (the cache's own files only, as :meth:`evict`)."""
         for path, _, _ in self.entries():
             _remove(path)
+
+
+def _own(name) -> bool:
+    """Whether a file name is one the cache writes: an entry, or a write in progress."""
+    return bool(_ENTRY_NAME.fullmatch(name) or _TEMP_NAME.fullmatch(name))
+
+
+def _mark(directory):
+    """Write :data:`MARKER` into ``directory`` (a failure is left to the writes to report)."""
+    try:
+        with open(os.path.join(directory, MARKER), "a") as fh:
+            if not fh.tell():
+                fh.write("A lines3d disk cache: lines3d deletes only its own entries here.\n")
+    except OSError:
+        pass
 
 
 def _entries(files):

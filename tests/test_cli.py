@@ -406,9 +406,10 @@ def test_a_run_writes_its_cache_entries_before_it_exits(files, tmp_path):
     first = subprocess.run([sys.executable, "-c", slow_writes, "draw", *map(str, args), "-o", str(tmp_path / "a.svg")],
                            cwd=tmp_path, capture_output=True, text=True, env=_env(), timeout=120)
     assert first.returncode == 0, first.stderr
-    from lines3d.diskcache import DiskCache
+    from lines3d.diskcache import MARKER, DiskCache
 
-    written = sorted(p.name for p in cache.iterdir())
+    written = sorted(p.name for p in cache.iterdir() if p.name != MARKER)
+    assert (cache / MARKER).is_file()  # the folder the cache made is marked as its own
     assert all(n.endswith(".npz") for n in written), written  # no temporary file left
     # the file, the repair, the smooth surface, the unsmoothed and the smoothed curvature, the noise
     # measure (auto smoothing), feature edges, solid, the ridges
@@ -416,7 +417,7 @@ def test_a_run_writes_its_cache_entries_before_it_exits(files, tmp_path):
     second = run("draw", *args, "-o", tmp_path / "b.svg", cwd=tmp_path)
     assert second.returncode == 0, second.stderr
     assert (tmp_path / "a.svg").read_bytes() == (tmp_path / "b.svg").read_bytes()
-    assert sorted(p.name for p in cache.iterdir()) == written
+    assert sorted(p.name for p in cache.iterdir() if p.name != MARKER) == written
 
 
 def test_recorded_command_leaves_out_paths_and_reporting():

@@ -349,7 +349,7 @@ def test_concurrent_writers_leave_one_whole_entry(tmp_path):
             seen.add(float(s))
     assert all(p.wait() == 0 for p in procs)
     assert cache.rejected == 0 and seen <= {1.0, 2.0, 3.0}
-    assert sorted(os.listdir(tmp_path)) == ["e" * 40 + ".npz"]
+    assert sorted(os.listdir(tmp_path)) == [diskcache.MARKER, "e" * 40 + ".npz"]
     assert cache.get("e" * 40) is not None
 
 
@@ -368,7 +368,7 @@ def test_cli_uses_the_cache_unless_told_not_to(tmp_path):
         return open(tmp_path / "t.svg").read().replace(" ".join(["", *map(str, extra)]), "")  # the command is noted
 
     def entries(folder):
-        return sorted(os.listdir(folder)) if os.path.isdir(folder) else []
+        return sorted(set(os.listdir(folder)) - {diskcache.MARKER}) if os.path.isdir(folder) else []
 
     plain = draw("--no-cache")
     assert entries(tmp_path / "default") == []

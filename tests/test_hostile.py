@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import lines3d
-from lines3d import glb
+from lines3d import diskcache, glb
 from lines3d.errors import MeshFileError, OptionError
 from test_batch import _env  # the environment of a child lines3d process
 
@@ -200,7 +200,7 @@ def test_a_file_rewritten_after_its_read_is_stored_under_its_own_bytes(tmp_path,
     """An edit right after lines3d opened the file (which used to be between the hash and the read):
     the mesh read is the one the cache stores, under the key of the bytes read, never the new
     mesh under the old key (which made the old file later load silently wrong)."""
-    from lines3d import diskcache, mesh as mesh_module
+    from lines3d import mesh as mesh_module
 
     import meshes
 
@@ -293,3 +293,72 @@ def test_a_file_truncated_and_rewritten_during_loads_never_kills_the_process(tmp
     faces = {int(s) for s in sizes.strip("[ ").split(",") if s.strip()}
     assert faces <= {len(a[1]), len(b[1])} and faces, r.stdout
     print(f"loads: meshes of {sorted(faces)} faces, {errors.strip()} clean errors of 200")
+
+
+# === 2. the disk cache and the user's files =========================================================
+def _users_folder(d):
+    """A folder of the user's own files, as the issue found them deleted: {name: bytes}."""
+    os.makedirs(d, exist_ok=True)
+    np.savez(os.path.join(d, "my_results.npz"), a=np.random.default_rng(0).random(300_000))  # 2.4 MB
+    np.savez(os.path.join(d, "old.npz"), b=np.arange(10))
+    with open(os.path.join(d, ".notes.tmp"), "w") as fh:
+        fh.write("notes\n")
+    for name in ("old.npz", ".notes.tmp"):
+        os.utime(os.path.join(d, name), (0, 0))  # older than any stale-write bound
+    return {name: open(os.path.join(d, name), "rb").read() for name in ("my_results.npz", "old.npz", ".notes.tmp")}
+
+
+@pytest.mark.parametrize("how", ["--cache-dir", "LINES3D_CACHE_DIR"])
+def test_a_cache_folder_of_the_users_files_is_refused_and_nothing_is_deleted(tmp_path, how):
+    import meshes
+
+    _ply(tmp_path / "t.ply", *meshes.torus(nu=40, nv=16))
+    folder = tmp_path / "results"
+    before = _users_folder(folder)
+    assert os.path.getsize(folder / "my_results.npz") > 2_400_000
+    args = ["--cache-dir", folder] if how == "--cache-dir" else []
+    env = {"LINES3D_CACHE_SIZE": "1M"} | ({"LINES3D_CACHE_DIR": str(folder)} if how != "--cache-dir" else {})
+    code, err = cli("draw", "t.ply", "-o", "t.svg", *args, cwd=tmp_path, **env)
+    assert code == 2 and err == [f"lines3d: error: cache folder {folder} holds files lines3d did not write "
+                                 "('.notes.tmp' and 2 more); give an empty folder, or one lines3d made, as the "
+                                 "cache folder"]
+    assert {name: (folder / name).read_bytes() for name in os.listdir(folder)} == before
+    assert not (tmp_path / "t.svg").exists()
+    # the same drawing with a folder of its own: it works, and marks it
+    code, err = cli("draw", "t.ply", "-o", "t.svg", "--cache-dir", tmp_path / "cache", cwd=tmp_path,
+                    LINES3D_CACHE_SIZE="1M")
+    assert code == 0 and err == [] and (tmp_path / "cache" / diskcache.MARKER).is_file()
+    assert any(n.endswith(".npz") for n in os.listdir(tmp_path / "cache"))
+
+
+def test_eviction_deletes_only_the_caches_own_files(tmp_path):
+    """Files the user put into the cache's own (marked) folder later are never evicted, stale or not."""
+    from lines3d.diskcache import DiskCache
+
+    cache = DiskCache(tmp_path / "cache", limit=200_000)
+    assert cache.put("a" * 40, {"x": np.zeros(10_000)})  # creates and marks the folder
+    before = _users_folder(cache.directory)  # 2.4 MB, far past the limit
+    stale = tmp_path / "cache" / f".{'b' * 40}.k3j_x9.tmp"  # a write its process never finished
+    stale.write_bytes(b"half")
+    os.utime(stale, (0, 0))
+    for i in range(5):
+        assert cache.put(f"{i:040x}", {"x": np.zeros(10_000)})
+    names = set(os.listdir(cache.directory))
+    assert {n: (tmp_path / "cache" / n).read_bytes() for n in before} == before
+    assert not stale.exists() and cache.total_bytes() <= cache.limit
+    assert names - set(before) == {diskcache.MARKER} | {f"{i:040x}.npz" for i in range(5) if i >= 5 - 2}
+    cache.clear()
+    assert set(os.listdir(cache.directory)) == set(before) | {diskcache.MARKER}
+
+
+def test_a_folder_of_cache_entries_alone_is_adopted(tmp_path):
+    """A cache folder written before the marker existed holds only entries: it is taken as the cache's own."""
+    from lines3d.diskcache import MARKER, DiskCache
+
+    DiskCache(tmp_path / "old").put("c" * 40, {"x": np.zeros(3)})
+    os.remove(tmp_path / "old" / MARKER)
+    cache = DiskCache(tmp_path / "old")
+    assert sorted(os.listdir(tmp_path / "old")) == [MARKER, "c" * 40 + ".npz"]
+    assert np.array_equal(cache.get("c" * 40)["x"], np.zeros(3))
+    (tmp_path / "old" / "mine.txt").write_text("the user's")  # later: still the cache's folder
+    assert DiskCache(tmp_path / "old").get("c" * 40) is not None
