@@ -62,6 +62,14 @@ from .svg import xml_id, xml_text
 PX_PER_IN = 96.0
 UNITS = {"px": 1.0, "mm": PX_PER_IN / 25.4, "cm": PX_PER_IN / 2.54, "in": PX_PER_IN}
 
+#: The shortest dash or gap (page px) a pattern may hold besides 0: about a tenth of the plotter
+#: preset's 0.3 mm pen. A one-line style of 0.001 px dashes cut a 50k-face drawing's hidden lines
+#: into pieces for 47 s, 4 GB and a 100 MB SVG.
+MIN_DASH = 0.1
+
+#: The most dash pieces ``dashes = "split"`` cuts a layer into, or points it densifies it to (x4).
+MAX_DASH_PIECES = 2_000_000
+
 # --- values -----------------------------------------------------------------------------------------
 
 
@@ -83,28 +91,38 @@ def _fmt_hundredths(x):
             for n, i, f in zip((h < 0).tolist(), (a // 100).tolist(), (a % 100).tolist())]
 
 
+def _shown(value) -> str:
+    """``repr(value)`` for a message, cut short: a style's value may be a long or deeply nested structure."""
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxstring = r.maxother = 80
+    r.maxlevel, r.maxdict, r.maxlist = 2, 4, 6
+    return r.repr(value)
+
+
 def to_px(value, name="length"):
     """A length in px: a number (px) or a str with a unit, ``"0.3mm"``, ``"2px"``, ``"0.1in"``, ``"1cm"``."""
     if isinstance(value, bool):
-        raise OptionError(f"{name} must be a length (a number of px or e.g. '0.3mm'), got {value!r}")
+        raise OptionError(f"{name} must be a length (a number of px or e.g. '0.3mm'), got {_shown(value)}")
     if isinstance(value, (int, float, np.integer, np.floating)):
         v = float(value)
     elif isinstance(value, str):
         m = re.fullmatch(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(px|mm|cm|in)?\s*", value)
         if not m:
-            raise OptionError(f"{name} must be a number with a unit of {'/'.join(UNITS)}, got {value!r}")
+            raise OptionError(f"{name} must be a number with a unit of {'/'.join(UNITS)}, got {_shown(value)}")
         v = float(m.group(1)) * UNITS[m.group(2) or "px"]
     else:
-        raise OptionError(f"{name} must be a length (a number of px or e.g. '0.3mm'), got {value!r}")
+        raise OptionError(f"{name} must be a length (a number of px or e.g. '0.3mm'), got {_shown(value)}")
     if not math.isfinite(v):
-        raise OptionError(f"{name} must be finite, got {value!r}")
+        raise OptionError(f"{name} must be finite, got {_shown(value)}")
     return v
 
 
 def _positive(value, name):
     v = to_px(value, name)
     if not v > 0:
-        raise OptionError(f"{name} must be > 0, got {value!r}")
+        raise OptionError(f"{name} must be > 0, got {_shown(value)}")
     return v
 
 
@@ -114,9 +132,9 @@ def _fraction(value, name):
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise OptionError(f"{name} must be a number in [0, 1], got {value!r}") from None
+        raise OptionError(f"{name} must be a number in [0, 1], got {_shown(value)}") from None
     if not 0.0 <= v <= 1.0:
-        raise OptionError(f"{name} must be in [0, 1], got {value!r}")
+        raise OptionError(f"{name} must be in [0, 1], got {_shown(value)}")
     return v
 
 
@@ -138,11 +156,11 @@ springgreen steelblue tan teal thistle tomato turquoise violet wheat white white
 
 def _colour(value, name):
     if not isinstance(value, str):
-        raise OptionError(f"{name} must be a colour ('#rrggbb', '#rgb' or a CSS name), got {value!r}")
+        raise OptionError(f"{name} must be a colour ('#rrggbb', '#rgb' or a CSS name), got {_shown(value)}")
     v = value.strip().lower()
     if re.fullmatch(r"#[0-9a-f]{3}|#[0-9a-f]{6}", v) or v in _CSS_COLOURS:
         return v
-    raise OptionError(f"{name} must be a colour ('#rrggbb', '#rgb' or a CSS name), got {value!r}")
+    raise OptionError(f"{name} must be a colour ('#rrggbb', '#rgb' or a CSS name), got {_shown(value)}")
 
 
 def _dash(value, name):
@@ -153,9 +171,12 @@ def _dash(value, name):
     try:
         lengths = tuple(to_px(p, name) for p in parts)
     except TypeError:
-        raise OptionError(f"{name} must be lengths like '4,3' or ['2mm', '1mm'], got {value!r}") from None
+        raise OptionError(f"{name} must be lengths like '4,3' or ['2mm', '1mm'], got {_shown(value)}") from None
     if not lengths or any(v < 0 for v in lengths) or not sum(lengths) > 0:
-        raise OptionError(f"{name} must be non-negative lengths with a positive sum, got {value!r}")
+        raise OptionError(f"{name} must be non-negative lengths with a positive sum, got {_shown(value)}")
+    if any(0 < v < MIN_DASH for v in lengths):
+        raise OptionError(f"{name} lengths must be 0 or at least {MIN_DASH:g} px ({MIN_DASH / UNITS['mm']:.3f} mm), "
+                          f"got {_shown(value)}")
     return lengths
 
 
@@ -176,7 +197,7 @@ class LineStyle:
         out = {}
         for key, value in values.items():
             if key not in known:
-                raise OptionError(f"unknown style key {where}{key!r}; known: color, width, opacity, dash")
+                raise OptionError(f"unknown style key {where}{_shown(key)}; known: color, width, opacity, dash")
             if key in ("color", "colour"):
                 out["color"] = _colour(value, f"{where}color")
             elif key == "width":
@@ -248,25 +269,25 @@ class Style:
             raise OptionError(f"a style must be a dict, got {type(spec).__name__}")
         spec = dict(spec)
         base = spec.pop("preset", "default")
-        if base not in PRESETS:
-            raise OptionError(f"unknown style preset {base!r}; presets: {', '.join(PRESETS)}")
+        if not isinstance(base, str) or base not in PRESETS:
+            raise OptionError(f"unknown style preset {_shown(base)}; presets: {', '.join(PRESETS)}")
         st = PRESETS[base]
         name = spec.pop("name", base if not spec else f"{base}+custom")
         if not isinstance(name, str):
-            raise OptionError(f"style name must be a str, got {name!r}")
+            raise OptionError(f"style name must be a str, got {_shown(name)}")
         line_keys = {k: spec.pop(k) for k in ("color", "colour", "width", "opacity", "dash") if k in spec}
         default = st.default.updated(line_keys, "")
         kinds = {k: v.updated(line_keys, "") for k, v in st.kinds.items()}
         table = spec.pop("kinds", {})
         if not isinstance(table, dict):
-            raise OptionError(f"style 'kinds' must be a table of kind -> line style, got {table!r}")
+            raise OptionError(f"style 'kinds' must be a table of kind -> line style, got {_shown(table)}")
         known = _known_kinds()
         for kind, values in table.items():
             if kind not in known:
-                raise OptionError(f"unknown kind {kind!r} in style 'kinds'; known: {', '.join(known)}")
+                raise OptionError(f"unknown kind {_shown(kind)} in style 'kinds'; known: {', '.join(known)}")
             if not isinstance(values, dict):
                 raise OptionError(f"style kinds.{kind} must be a table (color, width, opacity, dash), "
-                                  f"got {values!r}")
+                                  f"got {_shown(values)}")
             kinds[kind] = kinds.get(kind, default).updated(values, f"kinds.{kind}.")
         hidden = st.hidden
         if "hidden" in spec:
@@ -274,7 +295,7 @@ class Style:
             if isinstance(h, bool):
                 h = {"show": h}
             if not isinstance(h, dict):
-                raise OptionError(f"style 'hidden' must be true/false or a table, got {h!r}")
+                raise OptionError(f"style 'hidden' must be true/false or a table, got {_shown(h)}")
             hidden = _hidden(hidden, h)
         out = {}
         for key in ("min_strength", "width_by_strength", "width_by_depth", "opacity_by_strength"):
@@ -287,16 +308,16 @@ class Style:
         if "levels" in spec:
             lv = spec.pop("levels")
             if isinstance(lv, bool) or not isinstance(lv, (int, np.integer)) or lv < 0 or lv == 1 or lv > 64:
-                raise OptionError(f"levels must be 0 (one value per stroke) or an integer in 2..64, got {lv!r}")
+                raise OptionError(f"levels must be 0 (one value per stroke) or an integer in 2..64, got {_shown(lv)}")
             out["levels"] = int(lv)
         for key, allowed in (("linecap", ("round", "butt", "square")), ("linejoin", ("round", "miter", "bevel"))):
             if key in spec:
                 v = spec.pop(key)
                 if v not in allowed:
-                    raise OptionError(f"{key} must be one of {', '.join(allowed)}, got {v!r}")
+                    raise OptionError(f"{key} must be one of {', '.join(allowed)}, got {_shown(v)}")
                 out[key] = v
         if spec:
-            raise OptionError(f"unknown style key {sorted(spec)[0]!r}; known: preset, name, color, width, opacity, "
+            raise OptionError(f"unknown style key {_shown(sorted(spec)[0])}; known: preset, name, color, width, opacity, "
                               f"dash, kinds, hidden, min_strength, width_by_strength, width_by_depth, "
                               f"opacity_by_strength, taper, levels, linecap, linejoin")
         return dataclasses.replace(st, name=name, default=default, kinds=kinds, hidden=hidden, **out)
@@ -326,6 +347,8 @@ class Style:
                         raise OptionError("TOML style files need Python >= 3.11 or `pip install tomli`; "
                                           "or write the style as JSON") from None
                 spec = tomllib.loads(data.decode("utf-8"))
+        except RecursionError:
+            raise OptionError(f"style file {path!r} is nested too deeply to be a style") from None
         except (ValueError, UnicodeDecodeError) as e:
             raise OptionError(f"style file {path!r} is not valid {ext[1:].upper()}: {e}") from None
         if not isinstance(spec, dict):
@@ -355,7 +378,7 @@ def _hidden(base: HiddenStyle, values: dict) -> HiddenStyle:
     for key, value in values.items():
         if key == "show":
             if not isinstance(value, bool):
-                raise OptionError(f"hidden.show must be true or false, got {value!r}")
+                raise OptionError(f"hidden.show must be true or false, got {_shown(value)}")
             out["show"] = value
         elif key in ("color", "colour"):
             out["color"] = None if value is None else _colour(value, "hidden.color")
@@ -368,10 +391,10 @@ def _hidden(base: HiddenStyle, values: dict) -> HiddenStyle:
             out["dash"] = _dash(value, "hidden.dash")
         elif key == "dashes":
             if value not in ("svg", "split"):
-                raise OptionError(f"hidden.dashes must be 'svg' or 'split', got {value!r}")
+                raise OptionError(f"hidden.dashes must be 'svg' or 'split', got {_shown(value)}")
             out["dashes"] = value
         else:
-            raise OptionError(f"unknown style key hidden.{key!r}; known: show, color, width_scale, opacity, dash, "
+            raise OptionError(f"unknown style key hidden.{_shown(key)}; known: show, color, width_scale, opacity, dash, "
                               f"dashes")
     return dataclasses.replace(base, **out)
 
@@ -682,6 +705,11 @@ def _dash_split(S, pattern):
     if len(S) == 0 or period <= 0:
         return S
     step = min(0.25, min(p for p in pattern if p > 0) / 4)
+    total = float(S.lengths().sum())
+    if total / period * (len(pattern) + 1) // 2 > MAX_DASH_PIECES or total / step > 4 * MAX_DASH_PIECES:
+        raise OptionError(f"hidden.dash {','.join(_fmt(p) for p in pattern)} px would cut {total:.0f} px of "
+                          f"hidden lines into more than {MAX_DASH_PIECES} dashes; use longer dashes or "
+                          "dashes = \"svg\"")
     D = _densify(S, step)
     arc = arc_length(D)
     bounds = np.cumsum(pattern)

@@ -362,3 +362,178 @@ def test_a_folder_of_cache_entries_alone_is_adopted(tmp_path):
     assert np.array_equal(cache.get("c" * 40)["x"], np.zeros(3))
     (tmp_path / "old" / "mine.txt").write_text("the user's")  # later: still the cache's folder
     assert DiskCache(tmp_path / "old").get("c" * 40) is not None
+
+
+# === 4. dashes / 7. style files nested or of the wrong type ==========================================
+def _style_file(folder, name, text):
+    path = os.path.join(folder, name)
+    with open(path, "w") as fh:
+        fh.write(text)
+    return path
+
+
+@pytest.mark.parametrize("name,text,message", [
+    ("dash.json", '{"hidden": {"show": true, "dash": "0.001,0.001", "dashes": "split"}}',
+     "hidden.dash lengths must be 0 or at least 0.1 px (0.026 mm), got '0.001,0.001'"),
+    ("tiny.json", '{"hidden": {"show": true, "dash": [1e-7, 1]}}',
+     "hidden.dash lengths must be 0 or at least 0.1 px (0.026 mm), got [1e-07, 1]"),
+    ("kind.json", '{"kinds": {"contours": {"dash": "0.02mm,1mm"}}}',
+     "kinds.contours.dash lengths must be 0 or at least 0.1 px (0.026 mm), got '0.02mm,1mm'"),
+    ("deep.json", '{"kinds": ' * 100_000 + "1" + "}" * 100_000,
+     "style file 'deep.json' is nested too deeply to be a style"),
+    ("preset.json", '{"preset": {"x": 1}}',
+     "unknown style preset {'x': 1}; presets: default, plotter, illustration, debug"),
+    ("colour.json", '{"kinds": {"contours": {"color": ' + "[" * 500 + "]" * 500 + "}}}",
+     "kinds.contours.color must be a colour ('#rrggbb', '#rgb' or a CSS name), got [[[...]]]"),
+], ids=["dash", "tiny", "kind", "deep", "preset", "colour"])
+def test_bad_style_files_exit_2_naming_the_field(tmp_path, name, text, message):
+    _style_file(tmp_path, name, text)
+    code, err = cli("draw", "--example", "torus", "-o", "t.svg", "--style", name, cwd=tmp_path)
+    assert code == 2 and err == [f"lines3d: error: {message}"]
+    assert not (tmp_path / "t.svg").exists()
+
+
+def test_a_dash_at_the_floor_draws_and_zero_dots_stay_allowed():
+    from lines3d.style import MIN_DASH, get_style
+
+    st = get_style({"hidden": {"show": True, "dash": [MIN_DASH, 0, MIN_DASH], "dashes": "split"}})
+    assert st.hidden.dash == (MIN_DASH, 0.0, MIN_DASH)
+    assert get_style({"dash": "0,2"}).default.dash == (0.0, 2.0)  # dots (round caps) are not pieces
+
+
+def test_split_dashes_are_bounded_in_pieces():
+    from lines3d.plot import Strokes
+    from lines3d.style import MAX_DASH_PIECES, _dash_split
+
+    S = Strokes.from_list([np.array([[0.0, 0.0], [1000.0, 0.0]])])
+    assert len(_dash_split(S, (1.0, 1.0))) == 500  # exactly the dashes of 1000 px
+    long = Strokes.from_list([np.array([[0.0, 0.0], [0.5 * MAX_DASH_PIECES, 0.0]])])
+    with pytest.raises(OptionError, match=rf"^hidden.dash 0.1,0.1 px would cut 1000000 px of hidden lines into "
+                                          rf"more than {MAX_DASH_PIECES} dashes"):
+        _dash_split(long, (0.1, 0.1))
+
+
+def test_a_style_dict_nested_deeply_names_the_field_in_a_short_message():
+    from lines3d.style import Style
+
+    deep = "#000"
+    for _ in range(100_000):
+        deep = {"color": deep}
+    with pytest.raises(OptionError) as e:
+        Style.from_dict({"kinds": {"contours": deep}})
+    assert str(e.value) == ("kinds.contours.color must be a colour ('#rrggbb', '#rgb' or a CSS name), got "
+                            "{'color': {'color': {...}}}")
+
+
+# === fuzz: style files and glb JSON =================================================================
+LONG = bool(os.environ.get("LINES3D_LONG"))
+
+
+def _fuzz_settings(n):
+    from hypothesis import HealthCheck, settings
+
+    return settings(max_examples=2000 if LONG else n, deadline=None, database=None, derandomize=not LONG,
+                    suppress_health_check=list(HealthCheck))
+
+
+def _json_values(keys):
+    """Strategy: JSON values whose object keys are mostly from ``keys`` (the names the reader knows)."""
+    from hypothesis import strategies as st
+
+    scalars = (st.none() | st.booleans() | st.integers(-10**20, 10**20)
+               | st.floats(allow_nan=True, allow_infinity=True)
+               | st.sampled_from(["", "0.3mm", "1.5mm,1mm", "0,2", "#abc", "#123456", "red", "nan", "1e400px",
+                                  "-1", "split", "svg", "plotter", "round", "1e-9in"])
+               | st.text(max_size=12))
+    key = st.sampled_from(keys) | st.text(max_size=8)
+    return st.recursive(scalars, lambda inner: st.lists(inner, max_size=4) | st.dictionaries(key, inner, max_size=5),
+                        max_leaves=25)
+
+
+_STYLE_KEYS = ["preset", "name", "color", "colour", "width", "opacity", "dash", "kinds", "hidden", "min_strength",
+               "width_by_strength", "width_by_depth", "opacity_by_strength", "taper", "levels", "linecap",
+               "linejoin", "show", "width_scale", "dashes", "contours", "creases", "ridges", "merged"]
+
+
+def _style_docs():
+    """Strategy: style documents whose keys each hold a plausible value (so that many are valid) or,
+    now and then, any JSON value."""
+    from hypothesis import strategies as st
+
+    junk = _json_values(_STYLE_KEYS)
+    length = st.floats(0.05, 20) | st.sampled_from(["0.3mm", "1px", "0.1in", "2cm", "0", "-1", "1e-3mm"])
+    fraction = st.floats(-0.5, 1.5) | st.booleans()
+    dash = st.none() | st.sampled_from(["1.5mm,1mm", "0,2", "0.1,0.1", "", "4 3 2"]) | st.lists(length, max_size=4)
+    colour = st.sampled_from(["#000", "#1a2b3c", "red", "Blue", "#12345", "none"])
+    line = st.fixed_dictionaries({}, optional={"color": colour, "width": length, "opacity": fraction, "dash": dash})
+    hidden = st.booleans() | st.fixed_dictionaries({}, optional={
+        "show": st.booleans(), "color": colour | st.none(), "width_scale": length, "opacity": fraction, "dash": dash,
+        "dashes": st.sampled_from(["svg", "split", "dots"])})
+    kinds = st.dictionaries(st.sampled_from(["contours", "creases", "ridges", "suggestive_contours", "merged", "x"]),
+                            line | junk, max_size=3)
+    values = {"preset": st.sampled_from(["default", "plotter", "illustration", "debug", "nope"]),
+              "name": st.text(max_size=10), "color": colour, "width": length, "opacity": fraction, "dash": dash,
+              "kinds": kinds, "hidden": hidden, "min_strength": fraction, "width_by_strength": fraction,
+              "width_by_depth": fraction, "opacity_by_strength": fraction, "taper": length,
+              "levels": st.integers(-1, 70), "linecap": st.sampled_from(["round", "butt", "square", "x"]),
+              "linejoin": st.sampled_from(["round", "miter", "bevel", "x"])}
+    return st.fixed_dictionaries({}, optional={k: v | junk if k in ("kinds", "hidden") else st.one_of(v, v, v, junk)
+                                               for k, v in values.items()})
+
+
+def test_fuzz_style_files_give_a_style_or_an_option_error(tmp_path):
+    """Any JSON document as a style file: a Style, which writes an SVG and reads back from its to_dict()
+    to write the same SVG, or an OptionError; never another exception."""
+    from hypothesis import given
+
+    from lines3d.style import Style, render_svg
+
+    path = tmp_path / "fuzz.json"
+    strokes = {"contours": [np.array([[0.0, 0.0], [30.0, 10.0], [60.0, 0.0]])]}
+
+    @_fuzz_settings(300)
+    @given(_style_docs() | _json_values(_STYLE_KEYS))
+    def run(doc):
+        path.write_text(json.dumps(doc))
+        try:
+            style = Style.load(path)
+        except OptionError:
+            return
+        assert isinstance(style, Style)
+        svg = render_svg(strokes, style=style)
+        assert svg.startswith("<svg") and svg == render_svg(strokes, style=Style.from_dict(style.to_dict()))
+
+    run()
+
+
+_GLB_KEYS = ["nodes", "children", "mesh", "scene", "scenes", "matrix", "translation", "rotation", "scale", "meshes",
+             "primitives", "attributes", "POSITION", "indices", "mode", "accessors", "count", "buffers", "uri"]
+
+
+def test_fuzz_glb_node_trees_load_or_give_a_mesh_file_error(tmp_path):
+    """Random node lists (children, meshes, transforms of any JSON type) around the one-triangle mesh:
+    a Mesh, or a MeshFileError naming the file; never another exception."""
+    from hypothesis import given, strategies as st
+
+    path = tmp_path / "fuzz.glb"
+    index = st.integers(-1, 6)
+    node = st.fixed_dictionaries({}, optional={
+        "children": st.lists(index, max_size=4) | _json_values(_GLB_KEYS),
+        "mesh": index | _json_values(_GLB_KEYS),
+        "translation": st.lists(st.floats(-1e300, 1e300), min_size=3, max_size=3) | _json_values(_GLB_KEYS),
+        "scale": st.lists(st.floats(-4, 4), min_size=3, max_size=3),
+        "rotation": st.lists(st.floats(-1, 1), min_size=4, max_size=4),
+        "matrix": st.lists(st.floats(-2, 2), min_size=16, max_size=16) | _json_values(_GLB_KEYS)})
+
+    @_fuzz_settings(200)
+    @given(st.lists(node, max_size=6), st.lists(index, max_size=3))
+    def run(nodes, roots):
+        write_glb(path, nodes, roots)
+        try:
+            mesh = lines3d.load(path, glb_limits=glb.Limits(depth=4, instances=5))
+        except MeshFileError as exc:
+            assert str(path) in str(exc) and "\n" not in str(exc)
+            return
+        assert np.isfinite(mesh.vertices).all() and len(mesh.faces) >= 1
+
+    run()
