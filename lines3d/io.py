@@ -1,5 +1,6 @@
 """Safe file output: a checked destination, and atomic replacement."""
 import os
+import stat
 import tempfile
 
 from .errors import OutputError
@@ -46,11 +47,39 @@ def check_directory(folder):
     check_writable(os.path.join(folder, "probe.svg"))
 
 
+def _umask() -> int:
+    """The process's umask, read without changing it where Linux says it (``/proc/self/status``);
+    elsewhere set and restored at once."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _mode_for(path) -> int:
+    """The permission bits a file written to ``path`` gets: those of the regular file it replaces (a
+    private 0600 output stays private), else what a new file gets under the umask."""
+    try:
+        st = os.lstat(path)
+        if stat.S_ISREG(st.st_mode):
+            return stat.S_IMODE(st.st_mode) & 0o777
+    except OSError:
+        pass
+    return 0o666 & ~_umask()
+
+
 def write_atomic(path, data: bytes):
     """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
 
     A failure (a full disk, a read-only folder, an interrupt) leaves any existing file at
     ``path`` untouched and no partial file behind; an OSError is raised as OutputError.
+    The file keeps the permission bits of the file it replaces; a new file follows the umask.
     """
     fd, tmp = _temp_beside(path)
     try:
@@ -58,7 +87,7 @@ def write_atomic(path, data: bytes):
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
+        os.chmod(tmp, _mode_for(path))
         os.replace(tmp, path)
     except BaseException as exc:
         try:

@@ -537,3 +537,30 @@ def test_fuzz_glb_node_trees_load_or_give_a_mesh_file_error(tmp_path):
         assert np.isfinite(mesh.vertices).all() and len(mesh.faces) >= 1
 
     run()
+
+
+# === 10. the mode of a replaced output file =========================================================
+def test_an_overwritten_output_keeps_its_mode(tmp_path):
+    out = tmp_path / "t.svg"
+    out.write_bytes(b"<svg>old</svg>")
+    os.chmod(out, 0o600)
+    code, err = cli("draw", "--example", "torus", "-o", out.name, cwd=tmp_path)
+    assert code == 0 and err == []
+    assert out.read_bytes().startswith(b"<svg") and out.stat().st_mode & 0o777 == 0o600
+
+
+@pytest.mark.parametrize("umask,mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+def test_a_new_output_follows_the_umask_and_a_replaced_one_keeps_its_mode(tmp_path, umask, mode):
+    from lines3d.io import write_atomic
+
+    old = os.umask(umask)
+    try:
+        write_atomic(tmp_path / "new.svg", b"new")
+        (tmp_path / "kept.svg").write_bytes(b"old")
+        os.chmod(tmp_path / "kept.svg", 0o640)
+        write_atomic(tmp_path / "kept.svg", b"new")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "new.svg").stat().st_mode & 0o777 == mode
+    assert (tmp_path / "kept.svg").stat().st_mode & 0o777 == 0o640 and (tmp_path / "kept.svg").read_bytes() == b"new"
+    assert sorted(os.listdir(tmp_path)) == ["kept.svg", "new.svg"]
