@@ -1178,9 +1178,9 @@ def _read_file(path):
     kills the reader with SIGBUS. The file's :func:`_identity` is kept for :func:`_bytes_digest`.
     """
     try:
-        with open(path, "rb") as fh:
+        with open(path, "rb", buffering=0) as fh:  # unbuffered: one allocation (buffered, a copy joins the chunks)
             st = os.fstat(fh.fileno())
-            data = fh.read()
+            data = fh.readall()
     except OSError as exc:
         raise _unreadable(path, exc) from None
     if not data:
@@ -1258,13 +1258,22 @@ def _from_file_entry(store, key):
 
 def _parse(path, ext, data, glb_limits=None) -> Mesh:
     """The Mesh (not yet cleaned) in a file's bytes; MeshFileError naming ``path`` if there is none."""
+    fast = None
     if ext == "glb":  # flattened by lines3d itself, within glb_limits (trimesh's Scene is not built)
         from . import glb
 
         fast = glb.read(path, data, glb_limits)
-    else:
-        fast = _read_binary_ply(path, data) if ext == "ply" else None
-    if fast is not None:  # a GLB, or a plain binary PLY of triangles: numpy alone, without trimesh's loader (~2 s)
+    elif ext == "stl":
+        from . import stl
+
+        fast = stl.read_binary(data, path)
+        if fast is None:
+            data = stl.ascii_bytes(data, path)
+    elif ext == "ply":
+        fast = _read_binary_ply(path, data)
+        if fast is None:
+            _check_ascii_ply(path, data)
+    if fast is not None:  # a GLB, a binary STL, a plain binary PLY of triangles: numpy, not trimesh's loader (~2 s)
         try:
             return Mesh._of(*fast)
         except MeshError as exc:
@@ -1353,6 +1362,33 @@ def _read_binary_ply(path, data):
     for k, name in enumerate("xyz"):
         V[:, k] = vert[name]
     return V, face[lists[0]].astype(np.int64)
+
+
+def _check_ascii_ply(path, data):
+    """Refuse an ASCII PLY whose header declares more elements than it has lines after the header
+    (one element a line): trimesh reads what is there and fails later in words about faces."""
+    end = data.find(b"end_header", 0, 65536)
+    if not data.startswith(b"ply") or end < 0:
+        return
+    lines = data[:end].decode("latin-1").splitlines()
+    if len(lines) < 2 or lines[1].split()[:1] != ["format"] or lines[1].split()[1:2] != ["ascii"]:
+        return
+    declared = {}
+    for line in lines[2:]:
+        w = line.split()
+        if len(w) == 3 and w[0] == "element" and w[2].isdigit():
+            declared[w[1]] = int(w[2])
+    body = data.find(b"\n", end) + 1
+    total = sum(declared.values())
+    if body == 0 or total <= data.count(b"\n", body) + 1:
+        return
+    b = np.frombuffer(data, np.uint8, offset=body)  # fewer lines than elements: count the values
+    text = ~np.isin(b, np.frombuffer(b" \t\r\n\v\f", np.uint8))
+    have = int(text[0]) + int(np.count_nonzero(text[1:] & ~text[:-1])) if len(b) else 0
+    if total > have:
+        what = ", ".join(f"{n} {name}" for name, n in declared.items())
+        raise MeshFileError(f"mesh file {path} is truncated: its header declares {what} elements, more than the "
+                            f"{have} values the file holds")
 
 
 def weld(mesh: Mesh) -> Mesh:

@@ -2,7 +2,7 @@
 
 Each case is built in the test. Each asserts an exact outcome: the exit code and the one line on
 stderr, the files present or absent, and the peak memory where a bound is stated (measured in a
-subprocess, as growth of its peak RSS over the peak after its imports).
+subprocess: :func:`peak_growth`).
 """
 import json
 import os
@@ -29,12 +29,20 @@ def cli(*args, cwd, timeout=120, **env):
 
 
 def peak_growth(code, timeout=120):
-    """Run ``code`` (which may use ``lines3d``) in a fresh interpreter: (its stdout, the growth of its
-    peak RSS in MB while it ran, over the peak after the imports)."""
-    prog = ("import resource, sys, lines3d, lines3d.glb, trimesh\n"
-            "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+    """Run ``code`` (which may use ``lines3d``) in a fresh interpreter: (its stdout, the peak RSS in MB
+    while it ran less the RSS before it, after the imports). Read from /proc/self/status: VmHWM belongs
+    to the process image (``ru_maxrss`` would carry over the forking parent's peak across exec), and is
+    reset to the current RSS before ``code`` runs where the kernel allows (clear_refs 5)."""
+    prog = ("import re, sys, lines3d, lines3d.glb, lines3d.stl, trimesh\n"
+            "def status(key):\n"
+            "    return int(re.search(key + r':\\s+(\\d+)', open('/proc/self/status').read()).group(1))\n"
+            "try:\n"
+            "    open('/proc/self/clear_refs', 'w').write('5')\n"
+            "except OSError:\n"
+            "    pass\n"
+            "before = status('VmRSS')\n"
             + code +
-            "\nprint('PEAK', (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024)\n")
+            "\nprint('PEAK', (status('VmHWM') - before) / 1024)\n")
     r = subprocess.run([sys.executable, "-c", prog], capture_output=True, text=True, env=_env(), timeout=timeout)
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
@@ -115,7 +123,7 @@ except lines3d.errors.MeshFileError as exc:
 print(time.perf_counter() - t)""")
     assert out[0] == f"mesh file {path} places more than 10000 mesh instances (glb limit 'instances')"
     print(f"refused in {float(out[1]):.2f} s, peak growth {peak:.0f} MB")
-    assert peak < 400
+    assert peak < 200
 
 
 def test_instanced_triangles_are_bounded():
@@ -564,3 +572,88 @@ def test_a_new_output_follows_the_umask_and_a_replaced_one_keeps_its_mode(tmp_pa
     assert (tmp_path / "new.svg").stat().st_mode & 0o777 == mode
     assert (tmp_path / "kept.svg").stat().st_mode & 0o777 == 0o640 and (tmp_path / "kept.svg").read_bytes() == b"new"
     assert sorted(os.listdir(tmp_path)) == ["kept.svg", "new.svg"]
+
+
+# === 6. an all-degenerate binary STL / 8, 9. STL encodings and absurd counts ========================
+_STL = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attributes", "<u2")])
+
+
+def _binary_stl(path, corners, count=None):
+    t = np.zeros(len(corners), _STL)
+    t["vertices"] = corners
+    with open(path, "wb") as fh:
+        fh.write(b"\0" * 80 + np.uint32(len(corners) if count is None else count).tobytes() + t.tobytes())
+    return path
+
+
+def test_an_all_degenerate_binary_stl_is_refused_early_in_bounded_memory(tmp_path):
+    """1M triangles whose corners coincide (48 MB): refused with repair's own message, the peak growing by
+    less than twice the file's size (the bytes read, and a chunk's comparisons). The issue's 200 MB file
+    peaked at 3.2 GB; here its CLI run peaks at 355 MB of RSS in 2.1 s, against 3.1 GB and 21 s before."""
+    m = 1_000_000
+    corners = np.zeros((m, 3, 3), np.float32)
+    corners[:, :, 0] = np.arange(m)[:, None]
+    path = _binary_stl(tmp_path / "flat.stl", corners)
+    size = os.path.getsize(path)
+    out, peak = peak_growth(f"""
+try:
+    lines3d.load({str(path)!r})
+except lines3d.errors.MeshFileError as exc:
+    print(exc)""")
+    assert out == [f"cannot read mesh file {path}: the mesh has no usable faces: all {m} faces repeat a vertex "
+                   "(after welding identical positions)"]
+    print(f"peak growth {peak:.0f} MB for a {size / 2**20:.0f} MB file")
+    assert peak < 2 * size / 2**20
+
+
+def test_a_binary_stl_reads_as_trimesh_reads_it(tmp_path):
+    import trimesh
+
+    import meshes
+
+    V, F = meshes.sphere(1.0, 2)
+    path = tmp_path / "s.stl"
+    trimesh.Trimesh(V, F, process=False).export(path)
+    ref = trimesh.load(path, process=False, force="mesh")
+    from lines3d import stl
+
+    got = stl.read_binary(path.read_bytes(), str(path))
+    assert np.array_equal(got[0], ref.vertices) and np.array_equal(got[1], ref.faces)
+
+
+_ASCII_STL = ("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\n"
+              "endsolid t\n")
+
+
+@pytest.mark.parametrize("encoding", ["utf-16", "utf-16-le", "utf-16-be"])
+def test_a_utf16_ascii_stl_is_read(tmp_path, encoding):
+    (tmp_path / "a.stl").write_bytes(_ASCII_STL.encode("ascii"))
+    (tmp_path / "u.stl").write_bytes(_ASCII_STL.encode(encoding))
+    assert np.array_equal(lines3d.load(tmp_path / "u.stl").vertices, lines3d.load(tmp_path / "a.stl").vertices)
+
+
+def test_utf16_text_outside_ascii_is_named(tmp_path):
+    (tmp_path / "u.stl").write_bytes(_ASCII_STL.replace("solid t", "solid \u00e9t\u00e9").encode("utf-16"))
+    with pytest.raises(MeshFileError) as e:
+        lines3d.load(tmp_path / "u.stl")
+    assert str(e.value) == (f"cannot read mesh file {tmp_path / 'u.stl'}: it is UTF-16 text with characters outside "
+                            "ASCII (an ASCII STL must be plain ASCII)")
+
+
+def test_absurd_header_counts_are_named(tmp_path):
+    _binary_stl(tmp_path / "huge.stl", np.eye(3, dtype=np.float32)[None], count=2**32 - 1)
+    (tmp_path / "short.stl").write_bytes(b"\x01\x02 not an stl!")
+    (tmp_path / "big.ply").write_text("ply\nformat ascii 1.0\nelement vertex 2147483648\nproperty float x\n"
+                                      "property float y\nproperty float z\nelement face 1\n"
+                                      "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n"
+                                      "3 0 1 2\n")
+    os.makedirs(tmp_path / "out")
+    code, err = cli("draw", "huge.stl", "short.stl", "big.ply", "-o", "out/", "--keep-going", cwd=tmp_path, timeout=60)
+    assert code == 2 and err == [
+        "lines3d: error: cannot read mesh file huge.stl: not a valid STL file (its binary header declares 4294967295 "
+        "triangles, 214748364834 bytes, but the file has 134 bytes; nor is it ASCII STL text)",
+        "lines3d: error: cannot read mesh file short.stl: not an STL file (14 bytes: shorter than a binary STL's "
+        "84-byte header, and not ASCII STL text)",
+        "lines3d: error: mesh file big.ply is truncated: its header declares 2147483648 vertex, 1 face elements, "
+        "more than the 13 values the file holds"]
+    assert os.listdir(tmp_path / "out") == []
