@@ -28,9 +28,13 @@ def _show(v):
     return "(" + ", ".join(f"{float(x):.6g}" for x in v) + ")"
 
 
-#: Largest image (width x height pixels) a camera may have: the depth buffer of visibility
-#: holds two float64 arrays of this size (2 GiB here), so a larger request is refused up front.
-MAX_PIXELS = 2 ** 27
+#: Largest image (width x height pixels) a camera may have, so that a drawing's per-pixel buffers
+#: stay within 2.5 GB: visibility's depth and slope buffers (two float64 arrays) and the temporaries
+#: of its tests peak at about 62 bytes a pixel, 2.1 GB here. A CLI run of the armadillo with hidden
+#: lines at 5792x5792 peaked at 2.38 GB in all (at 2**27 pixels, 11585x11585, it was 8.6 GB).
+MAX_PIXELS = 2 ** 25
+#: Bytes of the per-pixel buffers a drawing may hold at MAX_PIXELS (tests/test_hostile.py measures it).
+PIXEL_BUDGET = 2.5e9
 
 
 def _positive_int(value, name):
@@ -56,7 +60,8 @@ def _fov(value):
 def _image_size(width, height):
     w, h = _positive_int(width, "width"), _positive_int(height, "height")
     if w * h > MAX_PIXELS:
-        raise CameraError(f"image size {w}x{h} is too large: at most {MAX_PIXELS} pixels (e.g. 11585x11585)")
+        raise CameraError(f"image size {w}x{h} is too large: at most {MAX_PIXELS} pixels (e.g. 5792x5792 or "
+                          "8192x4096)")
     return w, h
 
 

@@ -28,14 +28,16 @@ def cli(*args, cwd, timeout=120, **env):
     return r.returncode, r.stderr.splitlines()
 
 
-def peak_growth(code, timeout=120):
+def peak_growth(code, timeout=120, setup=""):
     """Run ``code`` (which may use ``lines3d``) in a fresh interpreter: (its stdout, the peak RSS in MB
     while it ran less the RSS before it, after the imports). Read from /proc/self/status: VmHWM belongs
     to the process image (``ru_maxrss`` would carry over the forking parent's peak across exec), and is
-    reset to the current RSS before ``code`` runs where the kernel allows (clear_refs 5)."""
+    reset to the current RSS before ``code`` runs where the kernel allows (clear_refs 5). ``setup`` runs
+    before that, unmeasured."""
     prog = ("import re, sys, lines3d, lines3d.glb, lines3d.stl, trimesh\n"
             "def status(key):\n"
             "    return int(re.search(key + r':\\s+(\\d+)', open('/proc/self/status').read()).group(1))\n"
+            + setup + "\n"
             "try:\n"
             "    open('/proc/self/clear_refs', 'w').write('5')\n"
             "except OSError:\n"
@@ -657,3 +659,39 @@ def test_absurd_header_counts_are_named(tmp_path):
         "lines3d: error: mesh file big.ply is truncated: its header declares 2147483648 vertex, 1 face elements, "
         "more than the 13 values the file holds"]
     assert os.listdir(tmp_path / "out") == []
+
+
+# === 5. the image-size memory budget ================================================================
+_DRAW_AT = """
+import lines3d
+mesh = lines3d.examples.mesh("torus")
+def draw(w, h):
+    cam = lines3d.Camera((0.6, 1.1, 4.0), (0, 0, 0), width=w, height=h)
+    d = lines3d.extract(mesh, cam, lines=["contours", "creases", "suggestive_contours"], visibility=True)
+    return len(d.svg(hidden=True))
+draw(64, 48)  # kernels loaded, fields computed: what is left to measure is the image's
+"""
+
+
+@pytest.mark.parametrize("w,h", [(2048, 1024)] + ([(8192, 4096)] if LONG else []))
+def test_the_per_pixel_buffers_fit_the_budget_at_the_largest_image(w, h):
+    """The peak a drawing adds for its image, per pixel, times the largest image, is within the
+    budget (at the limit itself with LINES3D_LONG=1: about 9 s and 2.3 GB)."""
+    from lines3d.camera import MAX_PIXELS, PIXEL_BUDGET
+
+    out, peak = peak_growth(f"print(draw({w}, {h}))", setup=_DRAW_AT, timeout=300)
+    per_pixel = peak * 2**20 / (w * h)
+    print(f"{w}x{h}: peak growth {peak:.0f} MB, {per_pixel:.0f} bytes a pixel, "
+          f"{per_pixel * MAX_PIXELS / 1e9:.2f} GB at {MAX_PIXELS} pixels")
+    assert int(out[0]) > 1000 and per_pixel * MAX_PIXELS <= PIXEL_BUDGET
+
+
+def test_images_past_the_limit_are_refused_naming_it():
+    from lines3d.camera import MAX_PIXELS
+
+    assert MAX_PIXELS == 2**25
+    lines3d.Camera((0, 0, 4), (0, 0, 0), width=8192, height=4096)
+    with pytest.raises(lines3d.CameraError) as e:
+        lines3d.Camera((0, 0, 4), (0, 0, 0), width=5793, height=5793)
+    assert str(e.value) == ("image size 5793x5793 is too large: at most 33554432 pixels (e.g. 5792x5792 or "
+                            "8192x4096)")
