@@ -96,12 +96,17 @@ class Camera:
             raise CameraError(f"projection must be one of {PROJECTIONS}, got {projection!r}")
         self.projection = projection
         self.width, self.height = _image_size(width, height)
-        forward = self.target - self.eye
-        dist = np.linalg.norm(forward)
+        with np.errstate(over="ignore", invalid="ignore"):
+            forward = self.target - self.eye
+            reach = np.abs(forward).max()  # norm() of the unscaled vector would square 1e300 to inf
+            dist = reach * np.linalg.norm(forward / reach) if 0 < reach < np.inf else reach
+        if not np.isfinite(dist):
+            raise CameraError(f"eye {_show(self.eye)} and target {_show(self.target)} are too far apart: their "
+                              "distance is past the largest float")
         scale = max(np.abs(self.eye).max(), np.abs(self.target).max(), 1e-300)
         if not dist > 1e-12 * scale:
             raise CameraError(f"eye and target must differ, both are {_show(self.eye)}")
-        forward = forward / dist
+        forward = (forward / reach) / (dist / reach)
         right = np.cross(forward, up)
         nr = np.linalg.norm(right)
         if not nr > 1e-9 * np.linalg.norm(up):

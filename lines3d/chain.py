@@ -49,9 +49,11 @@ class Polylines:
                 offsets.ndim != 1 or len(offsets) < 1 or offsets[0] != 0 or offsets[-1] != n or \
                 (np.diff(offsets) < 0).any() or closed.dtype != bool or closed.shape != (len(offsets) - 1,):
             raise ValueError("not the arrays of ragged polylines")
+        if not np.isfinite(points).all():
+            raise ValueError("points: not finite")
         attrs = {k[5:]: np.asarray(v) for k, v in d.items() if k.startswith("attr:")}
-        if any(a.dtype != np.float64 or a.shape != (n,) for a in attrs.values()):
-            raise ValueError("a per-point attribute does not fit the points")
+        if any(a.dtype != np.float64 or a.shape != (n,) or not np.isfinite(a).all() for a in attrs.values()):
+            raise ValueError("a per-point attribute does not fit the points, or is not finite")
         return cls(points, offsets, attrs, closed)
 
     def split(self, values):

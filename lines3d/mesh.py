@@ -164,7 +164,7 @@ class SmoothSurface:
         s.edges = _frozen(_fits(d["edges"], (len(d["edges"]), 2), ns, "edges"))
         s.face_edges = _frozen(_fits(d["face_edges"], (m, 3), len(s.edges), "face_edges"))
         s.edge_face_count = _frozen(_fits(d["edge_face_count"], (len(s.edges),), 3 * m + 1, "edge_face_count"))
-        s.mean_edge_length = float(d["mean_edge_length"])
+        s.mean_edge_length = _length_within(d["mean_edge_length"], 2 * mesh.bounding_radius, "mean_edge_length")
         s.vertices = _frozen(mesh.vertices[s.parent])
         return s
 
@@ -181,6 +181,15 @@ def _fits(a, shape, bound, name, low=0, index=(np.int64,)):
     elif a.dtype not in index or (a.size and (a.min() < low or a.max() >= bound)):
         raise ValueError(f"{name}: not {'/'.join(np.dtype(t).name for t in index)} in [{low}, {bound})")
     return a
+
+
+def _length_within(value, most, name):
+    """``value`` (a 0-d array) as a float if it is a length in (0, ``most``] (with float slack), else
+    ValueError: a cache entry's lengths are checked as its arrays are."""
+    v = float(_fits(value, (), None, name))
+    if not 0 < v <= most * (1 + 1e-6):
+        raise ValueError(f"{name}: {v!r} is not a length in (0, {most!r}]")
+    return v
 
 
 def _component_roots(a, b, k):
@@ -310,11 +319,18 @@ class Curvature:
                     feature_size=np.float64(self.feature_size))
 
     @classmethod
-    def from_arrays(cls, d, ns):
-        """From :meth:`arrays` of a surface with ``ns`` vertices; ValueError when they do not fit."""
-        shapes = dict(k1=(ns,), k2=(ns,), e1=(ns, 3), e2=(ns, 3), C=(ns, 4), feature_size=())
-        k1, k2, e1, e2, C, fs = (_fits(d[k], shape, None, k) for k, shape in shapes.items())
-        return cls(k1, k2, e1, e2, C, float(fs))
+    def from_arrays(cls, d, ns, radius=np.inf):
+        """From :meth:`arrays` of a surface with ``ns`` vertices whose bounding box has the half-diagonal
+        ``radius``; ValueError when they do not fit (the feature size is at most 0.05 of the enclosing
+        sphere's radius: :func:`lines3d.curvature.feature_size`)."""
+        shapes = dict(k1=(ns,), k2=(ns,), e1=(ns, 3), e2=(ns, 3), C=(ns, 4))
+        k1, k2, e1, e2, C = (_fits(d[k], shape, None, k) for k, shape in shapes.items())
+        fs = _length_within(d["feature_size"], 0.05 * radius, "feature_size")
+        with np.errstate(over="ignore"):
+            inverse_square = np.float64(fs) ** -2
+        if not np.isfinite(inverse_square):
+            raise ValueError(f"feature_size: {fs!r} is too small for thresholds of 1/fs^2")
+        return cls(k1, k2, e1, e2, C, fs)
 
     @classmethod
     def compute(cls, surface, smoothing, raw=None):
@@ -625,7 +641,7 @@ class Mesh:
         """
         surface = self.smooth_surface(crease_angle)
         raw = (lambda: self.curvature(crease_angle, 0.0)) if smoothing > 0 else (lambda: None)
-        return self._kept("curvature", lambda d: Curvature.from_arrays(d, len(surface.parent)),
+        return self._kept("curvature", lambda d: Curvature.from_arrays(d, len(surface.parent), self.bounding_radius),
                           lambda: Curvature.compute(surface, smoothing, raw()), crease_angle=float(crease_angle),
                           smoothing=float(smoothing))
 

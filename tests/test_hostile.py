@@ -695,3 +695,68 @@ def test_images_past_the_limit_are_refused_naming_it():
         lines3d.Camera((0, 0, 4), (0, 0, 0), width=5793, height=5793)
     assert str(e.value) == ("image size 5793x5793 is too large: at most 33554432 pixels (e.g. 5792x5792 or "
                             "8192x4096)")
+
+
+# === 11. far eyes, and well-formed but wrong cache entries ==========================================
+def test_an_eye_too_far_for_floats_is_named_and_a_far_one_draws(tmp_path):
+    code, err = cli("draw", "--example", "torus", "-o", "t.svg", "--eye=1e308,0,0", "--target=-1e308,0,0",
+                    cwd=tmp_path)
+    assert code == 2 and err == ["lines3d: error: eye (1e+308, 0, 0) and target (-1e+308, 0, 0) are too far apart: "
+                                 "their distance is past the largest float"]
+    cam = lines3d.Camera((1e300, 1e300, 1e300), (0, 0, 0))  # was: 'parallel to the view direction (-0, -0, -0)'
+    assert np.allclose(cam.forward, -np.ones(3) / np.sqrt(3), rtol=0, atol=1e-15)
+    assert cam.distance == pytest.approx(np.sqrt(3) * 1e300, rel=1e-15)
+
+
+def _tamper(folder, member, value):
+    """Rewrite every entry in ``folder`` that holds a non-empty ``member``, under its own key, with
+    ``value(old)`` in its place: well-formed, right key, wrong content. Returns how many."""
+    n = 0
+    for name in os.listdir(folder):
+        if not name.endswith(".npz"):
+            continue
+        with np.load(os.path.join(folder, name)) as z:
+            d = {k: z[k] for k in z.files}
+        if member in d and d[member].size:
+            d[member] = value(d[member])
+            np.savez(os.path.join(folder, name), **d)
+            n += 1
+    return n
+
+
+def _nan_first(a):
+    a = a.copy()
+    a.reshape(-1)[0] = np.nan
+    return a
+
+
+@pytest.mark.parametrize("member,value", [
+    ("points", _nan_first),                               # the polylines of the view-independent lines
+    ("feature_size", lambda a: np.float64(1e300)),        # curvature: ended in an OverflowError
+    ("feature_size", lambda a: np.float64(-1.0)),
+    ("mean_edge_length", lambda a: np.float64(1e300)),    # the smooth surface
+    ("mean_edge_length", lambda a: np.float64(np.nan)),
+    ("attr:strength", _nan_first),
+], ids=["nan-points", "huge-fs", "negative-fs", "huge-edge", "nan-edge", "nan-strength"])
+def test_wrong_cache_entries_are_rejected_and_recomputed(tmp_path, member, value):
+    """Each tampered entry counts as a miss, is recomputed, and the drawing is the one of a cold run."""
+    from lines3d.diskcache import DiskCache, flush
+
+    import meshes
+
+    path = tmp_path / "t.ply"
+    _ply(path, *meshes.torus(nu=40, nv=16))
+    cam = lines3d.Camera((0.6, 1.1, 4.0), (0, 0, 0), width=200, height=150)
+    kinds = ["contours", "creases", "boundaries", "ridges", "suggestive_contours"]
+
+    def svg(cache):
+        mesh = lines3d.load(path, cache=cache)
+        return lines3d.extract(mesh, cam, lines=kinds, ridge_threshold=0.01).svg(hidden=True)
+
+    cold = svg(None)
+    cache = DiskCache(tmp_path / "cache")
+    assert svg(cache) == cold
+    flush()
+    assert _tamper(cache.directory, member, value) >= 1
+    again = DiskCache(tmp_path / "cache")
+    assert svg(again) == cold and again.rejected >= 1
