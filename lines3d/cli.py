@@ -152,7 +152,7 @@ def build_parser():
                                        "$LINES3D_CACHE_SIZE bounds it, default 1G, 0 turns it off)")
     d.add_argument("--glb-limits", type=_glb_limits, default=None, metavar="NAME=N[,NAME=N]",
                    help="bounds on a .glb file: nodes (default 100000), depth (256), instances (10000), "
-                        "triangles of the flattened scene (20000000)")
+                        "triangles of the flattened scene (10000000)")
     sub.add_parser("kinds", help="list the line kinds")
     return p
 

@@ -48,13 +48,13 @@ class Limits:
         Mesh-bearing nodes reached from the scene: each is one copy of its mesh in the result.
     triangles : int
         Triangles of the flattened result (every instance counted); its vertices may number at
-        most three times as many. 20M triangles are about 0.5 GB of faces.
+        most three times as many. 10M triangles and 30M vertices are about 1 GB of arrays.
     """
 
     nodes: int = 100_000
     depth: int = 256
     instances: int = 10_000
-    triangles: int = 20_000_000
+    triangles: int = 10_000_000
 
     def __post_init__(self):
         for field in dataclasses.fields(self):
