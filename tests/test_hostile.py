@@ -760,3 +760,27 @@ def test_wrong_cache_entries_are_rejected_and_recomputed(tmp_path, member, value
     assert _tamper(cache.directory, member, value) >= 1
     again = DiskCache(tmp_path / "cache")
     assert svg(again) == cold and again.rejected >= 1
+
+
+def test_fuzz_glb_documents_load_or_give_a_mesh_file_error(tmp_path):
+    """The one-triangle glb with any of its top-level members (scenes, scene, nodes, meshes, accessors,
+    buffer views, buffers) replaced by any JSON value: a Mesh, or a MeshFileError naming the file."""
+    from hypothesis import given, strategies as st
+
+    path = tmp_path / "fuzz.glb"
+    write_glb(path, [{"mesh": 0}], [0])
+    base = json.loads(path.read_bytes()[20:20 + struct.unpack_from("<I", path.read_bytes(), 12)[0]])
+    members = ["scenes", "scene", "nodes", "meshes", "accessors", "bufferViews", "buffers"]
+
+    @_fuzz_settings(200)
+    @given(st.dictionaries(st.sampled_from(members), _json_values(_GLB_KEYS), max_size=3))
+    def run(changes):
+        write_glb(path, [], [], json_text=json.dumps(dict(base, **changes)))
+        try:
+            mesh = lines3d.load(path)
+        except MeshFileError as exc:
+            assert str(path) in str(exc) and "\n" not in str(exc)
+            return
+        assert np.isfinite(mesh.vertices).all() and len(mesh.faces) >= 1
+
+    run()
