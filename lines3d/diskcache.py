@@ -77,7 +77,8 @@ _PENDING = {}
 _PENDING_LOCK = threading.Lock()
 _WRITER = None
 
-_SOURCES = ("mesh.py", "meshkernels.py", "curvature.py", "libigl_fit.py", "diskcache.py")  # the code behind the cached fields
+#: the code behind the cached fields, and the parsers of the files whose arrays are cached
+_SOURCES = ("mesh.py", "meshkernels.py", "curvature.py", "libigl_fit.py", "diskcache.py", "glb.py", "stl.py")
 _code_hash = None
 
 
@@ -133,8 +134,8 @@ class DiskCache:
         foreign = self._claim()
         if foreign:
             more = f" and {len(foreign) - 1} more" if len(foreign) > 1 else ""
-            raise OptionError(f"cache folder {self.directory} holds files lines3d did not write ({foreign[0]!r}{more}); "
-                              "give an empty folder, or one lines3d made, as the cache folder")
+            raise OptionError(f"cache folder {self.directory} holds files lines3d did not write "
+                              f"({foreign[0]!r}{more}); give an empty folder, or one lines3d made, as the cache folder")
 
     def _claim(self):
         """Mark the folder as this cache's own (:data:`MARKER`) if it is empty or holds only files named
