@@ -28,9 +28,13 @@ def _show(v):
     return "(" + ", ".join(f"{float(x):.6g}" for x in v) + ")"
 
 
-#: Largest image (width x height pixels) a camera may have: the depth buffer of visibility
-#: holds two float64 arrays of this size (2 GiB here), so a larger request is refused up front.
-MAX_PIXELS = 2 ** 27
+#: Largest image (width x height pixels) a camera may have, so that a drawing's per-pixel buffers
+#: stay within 2.5 GB: visibility's depth and slope buffers (two float64 arrays) and the temporaries
+#: of its tests peak at about 62 bytes a pixel, 2.1 GB here. A CLI run of the armadillo with hidden
+#: lines at 5792x5792 peaked at 2.38 GB in all (at 2**27 pixels, 11585x11585, it was 8.6 GB).
+MAX_PIXELS = 2 ** 25
+#: Bytes of the per-pixel buffers a drawing may hold at MAX_PIXELS (tests/test_hostile.py measures it).
+PIXEL_BUDGET = 2.5e9
 
 
 def _positive_int(value, name):
@@ -56,7 +60,8 @@ def _fov(value):
 def _image_size(width, height):
     w, h = _positive_int(width, "width"), _positive_int(height, "height")
     if w * h > MAX_PIXELS:
-        raise CameraError(f"image size {w}x{h} is too large: at most {MAX_PIXELS} pixels (e.g. 11585x11585)")
+        raise CameraError(f"image size {w}x{h} is too large: at most {MAX_PIXELS} pixels (e.g. 5792x5792 or "
+                          "8192x4096)")
     return w, h
 
 
@@ -91,12 +96,17 @@ class Camera:
             raise CameraError(f"projection must be one of {PROJECTIONS}, got {projection!r}")
         self.projection = projection
         self.width, self.height = _image_size(width, height)
-        forward = self.target - self.eye
-        dist = np.linalg.norm(forward)
+        with np.errstate(over="ignore", invalid="ignore"):
+            forward = self.target - self.eye
+            reach = np.abs(forward).max()  # norm() of the unscaled vector would square 1e300 to inf
+            dist = reach * np.linalg.norm(forward / reach) if 0 < reach < np.inf else reach
+        if not np.isfinite(dist):
+            raise CameraError(f"eye {_show(self.eye)} and target {_show(self.target)} are too far apart: their "
+                              "distance is past the largest float")
         scale = max(np.abs(self.eye).max(), np.abs(self.target).max(), 1e-300)
         if not dist > 1e-12 * scale:
             raise CameraError(f"eye and target must differ, both are {_show(self.eye)}")
-        forward = forward / dist
+        forward = (forward / reach) / (dist / reach)
         right = np.cross(forward, up)
         nr = np.linalg.norm(right)
         if not nr > 1e-9 * np.linalg.norm(up):

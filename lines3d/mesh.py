@@ -164,7 +164,7 @@ class SmoothSurface:
         s.edges = _frozen(_fits(d["edges"], (len(d["edges"]), 2), ns, "edges"))
         s.face_edges = _frozen(_fits(d["face_edges"], (m, 3), len(s.edges), "face_edges"))
         s.edge_face_count = _frozen(_fits(d["edge_face_count"], (len(s.edges),), 3 * m + 1, "edge_face_count"))
-        s.mean_edge_length = float(d["mean_edge_length"])
+        s.mean_edge_length = _length_within(d["mean_edge_length"], 2 * mesh.bounding_radius, "mean_edge_length")
         s.vertices = _frozen(mesh.vertices[s.parent])
         return s
 
@@ -181,6 +181,15 @@ def _fits(a, shape, bound, name, low=0, index=(np.int64,)):
     elif a.dtype not in index or (a.size and (a.min() < low or a.max() >= bound)):
         raise ValueError(f"{name}: not {'/'.join(np.dtype(t).name for t in index)} in [{low}, {bound})")
     return a
+
+
+def _length_within(value, most, name):
+    """``value`` (a 0-d array) as a float if it is a length in (0, ``most``] (with float slack), else
+    ValueError: a cache entry's lengths are checked as its arrays are."""
+    v = float(_fits(value, (), None, name))
+    if not 0 < v <= most * (1 + 1e-6):
+        raise ValueError(f"{name}: {v!r} is not a length in (0, {most!r}]")
+    return v
 
 
 def _component_roots(a, b, k):
@@ -310,11 +319,18 @@ class Curvature:
                     feature_size=np.float64(self.feature_size))
 
     @classmethod
-    def from_arrays(cls, d, ns):
-        """From :meth:`arrays` of a surface with ``ns`` vertices; ValueError when they do not fit."""
-        shapes = dict(k1=(ns,), k2=(ns,), e1=(ns, 3), e2=(ns, 3), C=(ns, 4), feature_size=())
-        k1, k2, e1, e2, C, fs = (_fits(d[k], shape, None, k) for k, shape in shapes.items())
-        return cls(k1, k2, e1, e2, C, float(fs))
+    def from_arrays(cls, d, ns, radius=np.inf):
+        """From :meth:`arrays` of a surface with ``ns`` vertices whose bounding box has the half-diagonal
+        ``radius``; ValueError when they do not fit (the feature size is at most 0.05 of the enclosing
+        sphere's radius: :func:`lines3d.curvature.feature_size`)."""
+        shapes = dict(k1=(ns,), k2=(ns,), e1=(ns, 3), e2=(ns, 3), C=(ns, 4))
+        k1, k2, e1, e2, C = (_fits(d[k], shape, None, k) for k, shape in shapes.items())
+        fs = _length_within(d["feature_size"], 0.05 * radius, "feature_size")
+        with np.errstate(over="ignore"):
+            inverse_square = np.float64(fs) ** -2
+        if not np.isfinite(inverse_square):
+            raise ValueError(f"feature_size: {fs!r} is too small for thresholds of 1/fs^2")
+        return cls(k1, k2, e1, e2, C, fs)
 
     @classmethod
     def compute(cls, surface, smoothing, raw=None):
@@ -625,7 +641,7 @@ class Mesh:
         """
         surface = self.smooth_surface(crease_angle)
         raw = (lambda: self.curvature(crease_angle, 0.0)) if smoothing > 0 else (lambda: None)
-        return self._kept("curvature", lambda d: Curvature.from_arrays(d, len(surface.parent)),
+        return self._kept("curvature", lambda d: Curvature.from_arrays(d, len(surface.parent), self.bounding_radius),
                           lambda: Curvature.compute(surface, smoothing, raw()), crease_angle=float(crease_angle),
                           smoothing=float(smoothing))
 
@@ -1078,7 +1094,7 @@ def _from_trimesh(obj) -> Mesh:
 FORMATS = ("obj", "ply", "off", "stl", "glb")
 
 
-def load(path, cache=None) -> Mesh:
+def load(path, cache=None, *, glb_limits=None) -> Mesh:
     """Load a triangle mesh file (.obj, .ply, .off, .stl or .glb), keeping the vertex order.
 
     ``cache``: keep the repair, smooth surfaces and curvature in a disk cache (see
@@ -1091,11 +1107,17 @@ def load(path, cache=None) -> Mesh:
     :meth:`~Mesh.cleaned`: identical positions welded (STL soups, texture seams), degenerate
     and duplicated faces dropped, windings made coherent; each change is logged.
 
+    The file is read once: the bytes hashed for the cache are the bytes parsed, so a file
+    rewritten meanwhile can neither crash the process nor be stored under another version's key.
+
+    ``glb_limits``: a :class:`lines3d.glb.Limits` bounding a .glb file's nodes, tree depth, mesh
+    instances and flattened triangles (None: its defaults).
+
     Raises
     ------
     MeshFileError
-        A missing, empty, unreadable, truncated or unsupported file, or one that holds no
-        valid triangle mesh; the message names the file.
+        A missing, empty, unreadable, truncated or unsupported file, one that holds no
+        valid triangle mesh, or a .glb past ``glb_limits``; the message names the file.
     """
     path = os.fspath(path)
     if not os.path.exists(path):
@@ -1107,17 +1129,19 @@ def load(path, cache=None) -> Mesh:
         shown = f".{ext}" if ext else "no extension"
         raise MeshFileError(f"unsupported mesh format ({shown}): {path}; lines3d reads "
                             + ", ".join("." + f for f in FORMATS))
-    from . import diskcache
+    from . import diskcache, glb
 
     store = diskcache.resolve(cache)
+    data = _read_file(path)  # once: the bytes hashed are the bytes parsed (no mmap of a file that can change)
+    if ext == "glb":  # its bounds hold for a cached file too
+        glb.check(path, glb.header(path, data), glb_limits)
     file_key = None
-    if store is not None:  # the mesh of these very bytes, stored by an earlier load: no parse, no copy
-        file_key = store.key("file", _file_digest(path), format=ext, readers=_reader_versions())
+    if store is not None:  # the mesh of these very bytes, stored by an earlier load: no parse
+        file_key = store.key("file", _bytes_digest(path, data), format=ext, readers=_reader_versions())
         mesh = _from_file_entry(store, file_key)
         if mesh is not None:
             return mesh.cleaned()
-    data = _read_file(path)
-    mesh = _parse(path, ext, data)
+    mesh = _parse(path, ext, data, glb_limits)
     mesh.use_cache(store)
     try:
         cleaned = mesh.cleaned()
@@ -1164,34 +1188,56 @@ def _unreadable(path, exc=None):
 
 
 def _read_file(path):
-    """The bytes of a mesh file; :func:`_unreadable` when it cannot be read or is empty."""
+    """The bytes of a mesh file; :func:`_unreadable` when it cannot be read or is empty.
+
+    A plain read, never a memory map: a map of a file that another process truncates meanwhile
+    kills the reader with SIGBUS. The file's :func:`_identity` is kept for :func:`_bytes_digest`.
+    """
     try:
-        with open(path, "rb") as fh:
-            data = fh.read()
+        with open(path, "rb", buffering=0) as fh:  # unbuffered: one allocation (buffered, a copy joins the chunks)
+            st = os.fstat(fh.fileno())
+            data = fh.readall()
     except OSError as exc:
         raise _unreadable(path, exc) from None
     if not data:
         raise _unreadable(path)
+    _IDENTITIES[path] = _identity(st)
     return data
 
 
-def _file_digest(path):
-    """Hex hash of a mesh file's bytes, hashed from a memory map in one call: a cached load never
-    copies the file (20 MB of fresh memory at 1M faces), and the hash runs without the GIL throughout
-    (the CLI imports numba beside it). :func:`_unreadable` as :func:`_read_file`."""
-    import mmap
+#: path -> the _identity of the file as _read_file last opened it
+_IDENTITIES = {}
 
+
+def _bytes_digest(path, data):
+    """Hex hash of ``data``, the bytes :func:`_read_file` read from ``path`` (hashlib releases the GIL
+    while it hashes them: the CLI imports numba beside it); noted in ``_DIGESTS`` for
+    :func:`_in_disk_cache`."""
+    digest = hashlib.blake2b(data, digest_size=20).hexdigest()
+    if path in _IDENTITIES:
+        _DIGESTS[path] = (_IDENTITIES[path], digest)
+    return digest
+
+
+def _file_digest(path):
+    """Hex hash of a mesh file's bytes, read in 1 MB pieces (no copy of the whole file, and no memory
+    map, which a concurrent truncation turns into SIGBUS). :func:`_unreadable` as :func:`_read_file`.
+    For :func:`_in_disk_cache`'s guess only: a file changed while it is hashed gives a digest of no
+    version, which finds no entry."""
+    h = hashlib.blake2b(digest_size=20)
+    buf = bytearray(1 << 20)
     try:
-        with open(path, "rb") as fh:
+        with open(path, "rb", buffering=0) as fh:
             st = os.fstat(fh.fileno())
             if st.st_size == 0:
                 raise _unreadable(path)
-            with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as mm:
-                digest = hashlib.blake2b(mm, digest_size=20).hexdigest()
-            _DIGESTS[path] = (_identity(st), digest)
-            return digest
+            while n := fh.readinto(buf):
+                h.update(memoryview(buf)[:n])
     except OSError as exc:
         raise _unreadable(path, exc) from None
+    digest = h.hexdigest()
+    _DIGESTS[path] = (_identity(st), digest)
+    return digest
 
 
 _READERS = None
@@ -1226,12 +1272,24 @@ def _from_file_entry(store, key):
     return store.load(key, build)
 
 
-def _parse(path, ext, data) -> Mesh:
+def _parse(path, ext, data, glb_limits=None) -> Mesh:
     """The Mesh (not yet cleaned) in a file's bytes; MeshFileError naming ``path`` if there is none."""
-    if ext == "glb":
-        _check_glb(path, data)
-    fast = _read_binary_ply(path, data) if ext == "ply" else None
-    if fast is not None:  # a plain binary PLY of triangles: numpy alone, without importing trimesh (~2 s)
+    fast = None
+    if ext == "glb":  # flattened by lines3d itself, within glb_limits (trimesh's Scene is not built)
+        from . import glb
+
+        fast = glb.read(path, data, glb_limits)
+    elif ext == "stl":
+        from . import stl
+
+        fast = stl.read_binary(data, path)
+        if fast is None:
+            data = stl.ascii_bytes(data, path)
+    elif ext == "ply":
+        fast = _read_binary_ply(path, data)
+        if fast is None:
+            _check_ascii_ply(path, data)
+    if fast is not None:  # a GLB, a binary STL, a plain binary PLY of triangles: numpy, not trimesh's loader (~2 s)
         try:
             return Mesh._of(*fast)
         except MeshError as exc:
@@ -1322,6 +1380,33 @@ def _read_binary_ply(path, data):
     return V, face[lists[0]].astype(np.int64)
 
 
+def _check_ascii_ply(path, data):
+    """Refuse an ASCII PLY whose header declares more elements than it has lines after the header
+    (one element a line): trimesh reads what is there and fails later in words about faces."""
+    end = data.find(b"end_header", 0, 65536)
+    if not data.startswith(b"ply") or end < 0:
+        return
+    lines = data[:end].decode("latin-1").splitlines()
+    if len(lines) < 2 or lines[1].split()[:1] != ["format"] or lines[1].split()[1:2] != ["ascii"]:
+        return
+    declared = {}
+    for line in lines[2:]:
+        w = line.split()
+        if len(w) == 3 and w[0] == "element" and w[2].isdigit():
+            declared[w[1]] = int(w[2])
+    body = data.find(b"\n", end) + 1
+    total = sum(declared.values())
+    if body == 0 or total <= data.count(b"\n", body) + 1:
+        return
+    b = np.frombuffer(data, np.uint8, offset=body)  # fewer lines than elements: count the values
+    text = ~np.isin(b, np.frombuffer(b" \t\r\n\v\f", np.uint8))
+    have = int(text[0]) + int(np.count_nonzero(text[1:] & ~text[:-1])) if len(b) else 0
+    if total > have:
+        what = ", ".join(f"{n} {name}" for name, n in declared.items())
+        raise MeshFileError(f"mesh file {path} is truncated: its header declares {what} elements, more than the "
+                            f"{have} values the file holds")
+
+
 def weld(mesh: Mesh) -> Mesh:
     """Join corners that sit on identical vertex positions (STL soups, OBJ texture seams).
 
@@ -1334,27 +1419,6 @@ def weld(mesh: Mesh) -> Mesh:
     if np.array_equal(F, mesh.faces):
         return mesh
     return Mesh._of(mesh.vertices, F)
-
-
-def _check_glb(path, data):
-    """Refuse a binary glTF whose buffers or images live in other files: only its own bytes are read."""
-    import json
-    import struct
-
-    try:
-        magic, _, _ = struct.unpack_from("<4sII", data, 0)
-        length, kind = struct.unpack_from("<I4s", data, 12)
-        if magic != b"glTF" or kind != b"JSON":
-            raise ValueError("no glTF header")
-        doc = json.loads(data[20:20 + length].decode("utf-8"))
-    except (struct.error, ValueError, UnicodeDecodeError) as exc:
-        raise MeshFileError(f"cannot read mesh file {path}: not a valid GLB file ({exc})") from None
-    for group in ("buffers", "images"):
-        for item in doc.get(group, []) if isinstance(doc, dict) else []:
-            uri = item.get("uri") if isinstance(item, dict) else None
-            if isinstance(uri, str) and not uri.startswith("data:"):
-                raise MeshFileError(f"mesh file {path} refers to another file ({uri[:60]!r}); lines3d only "
-                                    "reads self-contained files")
 
 
 # a face line holding the index 0 (the literal "\nf" prefix makes the scan fast: ~20 ms per MB)
