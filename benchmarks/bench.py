@@ -298,13 +298,13 @@ def child_perview(spec):
     cams = [lines3d.Camera.fit(mesh, direction=d, width=WIDTH, height=HEIGHT) for d in dirs]
     t = time.perf_counter()
     # the noise measure and the curvature at the width the views choose (the same for views of one size),
-    # and the contours' curvature (smoothed at least CONTOUR_KR_SMOOTHING) when that is another one
-    from lines3d.fields import CONTOUR_KR_SMOOTHING
+    # and the stable curvature (smoothed at least STABLE_SMOOTHING: contours' kr, apparent ridges)
+    from lines3d.fields import STABLE_SMOOTHING
     from lines3d.scale import auto_smoothing
 
     width = auto_smoothing(mesh, cams[0], CREASE_ANGLE)
     mesh.curvature(CREASE_ANGLE, width)
-    mesh.curvature(CREASE_ANGLE, max(width, CONTOUR_KR_SMOOTHING))
+    mesh.curvature(CREASE_ANGLE, max(width, STABLE_SMOOTHING))
     out["precompute_first_s"] = time.perf_counter() - t  # first in this process: includes JIT cache load
     out["rss_after_precompute_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     c0 = Curvature.computed
@@ -354,7 +354,7 @@ def child_perview(spec):
 
             def fields():  # the shared per-view scalars the curvature kinds start from
                 t = time.perf_counter()
-                f = ViewFields(mesh, cam, dict(lines3d.DEFAULTS))
+                f = ViewFields(mesh, cam, dict(lines3d.DEFAULTS, smoothing=auto_smoothing(mesh, cam, CREASE_ANGLE)))
                 f.ndotv, f.kr_sin2  # noqa: B018
                 return time.perf_counter() - t
 

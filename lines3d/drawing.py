@@ -378,7 +378,7 @@ def _layer(P: Polylines, camera, depth, opts) -> Layer:
     if depth is None:  # everything counts as visible, except what lies behind the eye
         label = z > 0 if camera.perspective else np.ones(len(z), bool)
     else:
-        # where visibility changes between two samples, find the change to a tenth of a sample step:
+        # where visibility changes between two samples, find the change to an eighth of a sample step:
         # a line that goes behind another ends on it, not up to a step before or after
         P, label = refine_changes(P, depth.visible(P.points), depth.visible)
         pixels, z = project(camera, P.points)

@@ -7,8 +7,9 @@ import numpy as np
 
 #: Suggestive contours fade in over tan(theta) D_w kr in [0, SC_FADE / fs^2] (DeCarlo et al. 2004).
 SC_FADE = 0.03
-#: Least smoothing (mean edge lengths) of the curvature whose kr sign trims the contours.
-CONTOUR_KR_SMOOTHING = 2.0
+#: Least smoothing (mean edge lengths) of :attr:`ViewFields.stable_curvature`: the curvature of the
+#: contours' kr trim and of apparent ridges.
+STABLE_SMOOTHING = 2.0
 #: The automatic smoothing of the contour normals is at most this many pixels: a wider one moves the
 #: contour visibly off the outline.
 CONTOUR_SMOOTHING_CAP = 3.0
@@ -52,7 +53,8 @@ class ViewFields:
 
     @cached_property
     def _frame(self):
-        """ndotv, u, w2, kr_sin2, contour_ndotv, contour_kr (ns,) each, in one kernel pass."""
+        """ndotv, u, w2, kr_sin2, contour_ndotv, contour_kr, and u, w2 in the frame of
+        :attr:`stable_curvature` (ns,) each, in one kernel pass."""
         from .kernels import compiled
 
         s, cam, o = self.surface, self.camera, self.options
@@ -60,26 +62,32 @@ class ViewFields:
         _, _, ndotv, kr = self._scalars
         c = self.curvature
         u, w2, ndotv_c = self.work("u", n), self.work("w2", n), self.work("contour_ndotv", n)
-        kr_c = self.work("contour_kr", n)
         Nc = self.mesh.contour_normals(o["crease_angle"], o["crease_min_length"], self.contour_sigma)
-        cc = self.contour_curvature
+        cc = self.stable_curvature
+        if cc is c:  # one frame: the kernel writes the same values to the same arrays twice, in cache
+            u_c, w2_c, kr_c = u, w2, kr
+        else:
+            u_c, w2_c, kr_c = self.work("stable_u", n), self.work("stable_w2", n), self.work("contour_kr", n)
         compiled()["_frame_fields"](s.vertices, s.normals, Nc, c.e1, c.e2, c.k1, c.k2, cc.e1, cc.e2, cc.k1, cc.k2,
-                                    cam.eye, cam.forward, cam.perspective, ndotv, ndotv_c, u, w2, kr, kr_c)
-        return ndotv, u, w2, kr, ndotv_c, kr_c
+                                    cam.eye, cam.forward, cam.perspective, ndotv, ndotv_c, u, w2, kr, u_c, w2_c, kr_c)
+        return ndotv, u, w2, kr, ndotv_c, kr_c, u_c, w2_c
 
     @cached_property
-    def contour_curvature(self):
-        """The curvature whose kr trims the contours: :attr:`curvature`, smoothed at least
-        ``CONTOUR_KR_SMOOTHING`` mean edge lengths. Only the sign of kr is used there, over visible
-        stretches, and on a coarse or noisy mesh the unsmoothed kr flickers across it face by face."""
+    def stable_curvature(self):
+        """:attr:`curvature`, smoothed at least ``STABLE_SMOOTHING`` mean edge lengths (the same one when
+        the drawing's smoothing is that or more). Two kinds read it: the contours, which use only the
+        sign of kr, over visible stretches (on a coarse or noisy mesh the unsmoothed kr flickers
+        across 0 face by face), and apparent ridges, whose test holds on about half a scan's faces
+        and costs a derivative on each per view, and which draw the same strong lines either way
+        (benchmarks/RESULTS.md)."""
         o = self.options
-        if o["smoothing"] >= CONTOUR_KR_SMOOTHING:
+        if o["smoothing"] >= STABLE_SMOOTHING:
             return self.curvature
-        return self.mesh.curvature(o["crease_angle"], CONTOUR_KR_SMOOTHING)
+        return self.mesh.curvature(o["crease_angle"], STABLE_SMOOTHING)
 
     @property
     def contour_kr(self):
-        """(ns,) kr sin^2(theta) from :attr:`contour_curvature`, the contours' trim attribute."""
+        """(ns,) kr sin^2(theta) from :attr:`stable_curvature`, the contours' trim attribute."""
         return self._frame[5]
 
     @cached_property
@@ -176,7 +184,8 @@ class ViewFields:
     @cached_property
     def view_curvature(self):
         """(q1, t1, stretch, test, strength): largest singular value q1 (ns,) of Q = S P^-1 and its
-        surface direction t1 (ns, 3), with the apparent ridge test and strength (each (ns,)).
+        surface direction t1 (ns, 3), with the apparent ridge test and strength (each (ns,)), from
+        :attr:`stable_curvature`.
 
         Judd et al. 2007: P^-1 = I + (sec(theta) - 1) w w^T with unit tangent w. The
         right singular vector s1 is a screen direction; the surface moves along P^-1 s1,
@@ -188,8 +197,8 @@ class ViewFields:
         from .kernels import compiled
         from .lines.curvature_lines import HYSTERESIS
 
-        c = self.curvature
-        u, w2 = self.frame_view
+        c = self.stable_curvature
+        u, w2 = self._frame[6], self._frame[7]
         n = len(u)
         q1, t1, stretch = self.work("q1", n), self.work("t1", (n, 3)), self.work("stretch", n)
         strength, test = self.work("ar_rows", (2, n))  # rows in the order apparent ridges stack them

@@ -445,10 +445,10 @@ def _zero_segments(V, F, FE, f, A, tests, faces, pts, keys, vals, keep):
 
 
 def _frame_fields(P, N, Nc, e1, e2, k1, k2, ce1, ce2, ck1, ck2, eye, forward, perspective, ndotv, ndotv_c, u, w2,
-                  kr, kr_c):
+                  kr, u_c, w2_c, kr_c):
     """Per vertex, of the unit view vector v toward the eye: n.v, n_c.v for the contour normals
-    ``Nc``, its frame coordinates u = v.e1, w2 = v.e2, kr sin^2(theta) = k1 u^2 + k2 w2^2, and kr_c,
-    the same from the contours' curvature frame (ce1, ce2, ck1, ck2)."""
+    ``Nc``, its frame coordinates u = v.e1, w2 = v.e2, kr sin^2(theta) = k1 u^2 + k2 w2^2, and
+    u_c, w2_c, kr_c, the same in a second curvature frame (ce1, ce2, ck1, ck2)."""
     for i in prange(P.shape[0]):
         if perspective:
             x, y, z = eye[0] - P[i, 0], eye[1] - P[i, 1], eye[2] - P[i, 2]
@@ -465,6 +465,7 @@ def _frame_fields(P, N, Nc, e1, e2, k1, k2, ce1, ce2, ck1, ck2, eye, forward, pe
         kr[i] = k1[i] * a * a + k2[i] * b * b
         a = ce1[i, 0] * x + ce1[i, 1] * y + ce1[i, 2] * z
         b = ce2[i, 0] * x + ce2[i, 1] * y + ce2[i, 2] * z
+        u_c[i], w2_c[i] = a, b
         kr_c[i] = ck1[i] * a * a + ck2[i] * b * b
 
 

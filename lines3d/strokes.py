@@ -110,7 +110,7 @@ def run_pieces(P: Polylines, label, min_run=2):
     return take, out_offsets, lab, out_closed
 
 
-def refine_changes(P: Polylines, label, test, min_run=2, iterations=4):
+def refine_changes(P: Polylines, label, test, min_run=2, iterations=3):
     """Insert a point where the per-point ``label`` changes along a polyline, found by bisection.
 
     The labels are first cleaned of flicker as :func:`run_pieces` does (runs shorter than
@@ -140,12 +140,12 @@ def refine_changes(P: Polylines, label, test, min_run=2, iterations=4):
         as_before = test(a + mid[:, None] * (b - a)) == clean[i]
         lo, hi = np.where(as_before, mid, lo), np.where(as_before, hi, mid)
     t = hi[:, None]
-    order = np.argsort(np.r_[np.arange(n, dtype=float), i + 0.5], kind="stable")
-    points = np.concatenate([P.points, a + t * (b - a)])[order]
-    attrs = {k: np.concatenate([v, v[i] + t[:, 0] * (v[i + 1] - v[i])])[order] for k, v in P.attrs.items()}
+    at = i + 1  # each new point goes between points i and i + 1
+    points = np.insert(P.points, at, a + t * (b - a), axis=0)
+    attrs = {k: np.insert(v, at, v[i] + t[:, 0] * (v[i + 1] - v[i])) for k, v in P.attrs.items()}
     # each polyline gains the points inserted inside it
     shift = np.searchsorted(i, P.offsets, side="left")
-    return Polylines(points, P.offsets + shift, attrs, P.closed.copy()), np.concatenate([clean, clean[i + 1]])[order]
+    return Polylines(points, P.offsets + shift, attrs, P.closed.copy()), np.insert(clean, at, clean[i + 1])
 
 
 #: One plotter pen, 0.3 mm, in CSS pixels (96 per inch): the width below which a gap or a loop
