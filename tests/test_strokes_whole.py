@@ -259,8 +259,10 @@ def noisy_sphere():
     return V + n * np.random.default_rng(7).normal(0.0, 0.1 * h, (len(V), 1)), F
 
 
-@pytest.mark.xfail(strict=True, reason="issue 20, open: the noisy sphere's contour still comes out as about 26 "
-                                        "open pieces (no drawing-scale normals yet)")
+@pytest.mark.xfail(strict=True, reason="issue 20, open: the noisy sphere's contour comes out as 16 open pieces: "
+                                        "its interpolated contour lies 2-9 px inside the polygonal outline "
+                                        "(h = 19 px), where the polygons hide it; the silhouette kind draws the "
+                                        "outline as one closed stroke")
 def test_noisy_sphere_is_still_one_closed_contour(noisy_sphere):
     """Vertices moved along the normal by N(0, 0.1 h): the drawing is still ONE closed contour stroke."""
     _, S = draw(*noisy_sphere, (0.4, 0.3, 1.0))
