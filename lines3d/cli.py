@@ -136,7 +136,7 @@ def build_parser():
                    help="keep a line that one kind draws twice (parallel strands, seams, touching parts) once, "
                         "where the two are this close and parallel (0: off)")
     s.add_argument("--merge-tolerance", type=float, default=PEN_WIDTH,
-                   help="join strokes of a kind whose ends are this close (default: a 0.3 mm pen width)")
+                   help="join strokes of a kind whose ends are this close, px: a 0.3 mm pen width by default")
     s.add_argument("--merge-kinds", action="store_true",
                    help="one layer: join strokes across kinds too")
     s.add_argument("--simplify", type=float, default=0.1, help="Douglas-Peucker tolerance (0: off)")
