@@ -287,7 +287,9 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
         opts["smoothing"] = auto_smoothing(mesh, camera, opts["crease_angle"])
     from .fields import ViewFields
 
-    fields = ViewFields(mesh, camera, opts, reuse=True)
+    from .visibility import DepthBuffer
+
+    fields = ViewFields(mesh, camera, opts, reuse=True, render=lambda: DepthBuffer.of_mesh(camera, mesh))
     table = _kinds()
     # the lines first, then the depth buffer: a first drawing reads the mesh's cached fields before
     # its first compiled kernel, while the CLI imports numba beside it (cli._import_numba_meanwhile)

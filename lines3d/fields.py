@@ -7,6 +7,12 @@ import numpy as np
 
 #: Suggestive contours fade in over tan(theta) D_w kr in [0, SC_FADE / fs^2] (DeCarlo et al. 2004).
 SC_FADE = 0.03
+#: The low threshold of each curvature kind's hysteresis (:mod:`lines3d.lines.curvature_lines`), as a
+#: fraction of its threshold option (Canny's ratio of 0.4-0.5): the test of a chain's weak parts, which
+#: a strong part elsewhere on the chain keeps. Apparent ridges take a higher one: their test
+#: (q1^2 > T) holds on 42 % of a scan's faces at T and on 55 % at T / 2, and each candidate face costs
+#: a derivative per view.
+HYSTERESIS = {"suggestive_contours": 0.5, "ridges": 0.5, "valleys": 0.5, "apparent_ridges": 0.8}
 #: Least smoothing (mean edge lengths) of :attr:`ViewFields.stable_curvature`: the curvature of the
 #: contours' kr trim and of apparent ridges.
 STABLE_SMOOTHING = 2.0
@@ -30,11 +36,16 @@ class ViewFields:
         Take the field arrays from the mesh's per-thread scratch arrays (:mod:`lines3d.workspace`):
         faster, but they are overwritten by the next ViewFields of the same mesh that reuses them.
         :func:`~lines3d.extract` does, as its fields do not outlive it.
+    render : callable, optional
+        ``render()`` -> the mesh's :class:`~lines3d.visibility.DepthBuffer` for this camera, called once
+        on first use of :attr:`depth_buffer` (the footprint kinds read it; the caller, which owns the
+        visibility step, provides it, so fields import nothing of a later stage).
     """
 
-    def __init__(self, mesh, camera, options, reuse=False):
+    def __init__(self, mesh, camera, options, reuse=False, render=None):
         self.mesh, self.camera, self.options, self.reuse = mesh, camera, options, reuse
         self.surface = mesh.smooth_surface(options["crease_angle"])
+        self._render = render
 
     def work(self, name, shape, dtype=np.float64):
         """An uninitialized (shape) array for an intermediate field of this view: scratch when
@@ -114,11 +125,11 @@ class ViewFields:
 
     @cached_property
     def depth_buffer(self):
-        """The mesh's :class:`~lines3d.visibility.DepthBuffer` for this camera: the visibility of
-        every kind, and the footprint the silhouette is traced from (rendered once)."""
-        from .visibility import DepthBuffer
-
-        return DepthBuffer.of_mesh(self.camera, self.mesh)
+        """The mesh's :class:`~lines3d.visibility.DepthBuffer` for this camera, from ``render``: the
+        visibility of every kind, and the footprint the silhouette is traced from (rendered once)."""
+        if self._render is None:
+            raise ValueError("these ViewFields were made without a depth buffer (render=)")
+        return self._render()
 
     @property
     def ndotv(self):
@@ -170,7 +181,6 @@ class ViewFields:
         (:mod:`lines3d.lines.curvature_lines`); strength = num / (num + den * SC_FADE / fs^2), in [0, 1].
         """
         from .kernels import compiled
-        from .lines.curvature_lines import HYSTERESIS
 
         u, w2 = self.frame_view
         c = self.curvature
@@ -195,7 +205,6 @@ class ViewFields:
         strength = 1 - T / q1^2 there, else 0.
         """
         from .kernels import compiled
-        from .lines.curvature_lines import HYSTERESIS
 
         c = self.stable_curvature
         u, w2 = self._frame[6], self._frame[7]

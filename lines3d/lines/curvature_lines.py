@@ -12,15 +12,9 @@ apart: each kind's :func:`strong_strength` is the strength its test has at the o
 """
 import numpy as np
 
-from ..fields import SC_FADE
+from ..fields import HYSTERESIS, SC_FADE
 from ..isolines import candidate_faces, extrema_crossings, zero_crossings
 
-#: The low threshold of the hysteresis, as a fraction of each kind's threshold option (Canny's ratio
-#: of 0.4-0.5): the test of a chain's weak parts, which a strong part elsewhere on the chain keeps.
-#: Apparent ridges take a higher one: their test (q1^2 > T) holds on 42 % of a scan's faces at T and on
-#: 55 % at T / 2, and each candidate face costs a derivative per view (at 1M faces, +5 ms of a 65 ms
-#: view at 0.5, +3 ms at 0.8).
-HYSTERESIS = {"suggestive_contours": 0.5, "ridges": 0.5, "valleys": 0.5, "apparent_ridges": 0.8}
 
 
 def strong_strength(kind, options):
