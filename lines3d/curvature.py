@@ -363,22 +363,11 @@ def smooth_curvature(V, F, N, k1, k2, e1, e2, C, sigma, *, refit=False, corner_a
         Smoothed, in the conventions of the inputs.
     """
     V, F, N = _check_mesh(V, F, N)
-    sigma = float(sigma)
-    if not np.isfinite(sigma) or sigma < 0:
-        raise OptionError(f"sigma must be a finite length >= 0, got {sigma}")
+    sigma = _width(sigma)
     unchanged = lambda: tuple(np.array(a, dtype=np.float64) for a in (k1, k2, e1, e2, C))  # noqa: E731
     if sigma == 0 or len(F) == 0:
         return unchanged()
-    _compile()
-    n = len(V)
-    if corner_areas is None:
-        ca = np.empty(F.shape)
-        _corner_areas_kernel(V, F, ca)
-    else:
-        ca = np.ascontiguousarray(corner_areas, dtype=np.float64)
-    area = np.zeros(n)
-    _vertex_areas(F, ca, area)
-    plan = _diffusion(V, F, area, sigma)
+    plan, ca = _diffusion(V, F, sigma, corner_areas)
     if plan is None:
         return unchanged()
     ptr, nbr, w, lam, steps = plan
@@ -389,11 +378,28 @@ def smooth_curvature(V, F, N, k1, k2, e1, e2, C, sigma, *, refit=False, corner_a
     return k1, k2, e1, e2, Cs
 
 
-def _diffusion(V, F, area, sigma):
-    """The Jacobi steps of :func:`smooth_curvature`'s Gaussian of width ``sigma`` (world units):
-    ``(ptr, nbr, w, lam, steps)`` (one-ring CSR, float32 weights and per-vertex step sizes, the step
-    count), or None when no vertex has a neighbour. ``area`` (n,) are the vertex areas."""
+def _width(sigma):
+    """``sigma`` as a float, checked to be a finite length >= 0 (OptionError otherwise)."""
+    sigma = float(sigma)
+    if not np.isfinite(sigma) or sigma < 0:
+        raise OptionError(f"sigma must be a finite length >= 0, got {sigma}")
+    return sigma
+
+
+def _diffusion(V, F, sigma, corner_areas=None):
+    """The Jacobi steps of :func:`smooth_curvature`'s Gaussian of width ``sigma`` (world units), and
+    the corner areas they are weighted by (``corner_areas``, or computed): ``((ptr, nbr, w, lam,
+    steps), corner areas (m, 3))`` (one-ring CSR, float32 weights and per-vertex step sizes, the step
+    count), the plan None when no vertex has a neighbour."""
+    _compile()
     n = len(V)
+    if corner_areas is None:
+        ca = np.empty(F.shape)
+        _corner_areas_kernel(V, F, ca)
+    else:
+        ca = np.ascontiguousarray(corner_areas, dtype=np.float64)
+    area = np.zeros(n)
+    _vertex_areas(F, ca, area)
     ptr, nbr = _adjacency(F, n)
     w = np.empty(len(nbr))
     step_var = np.empty(n)
@@ -401,10 +407,10 @@ def _diffusion(V, F, area, sigma):
     target = 2.0 * sigma**2
     positive = step_var[step_var > 0]
     if not len(positive):
-        return None
+        return None, ca
     steps = int(min(MAX_SMOOTHING_STEPS, np.ceil(target / np.percentile(positive, 25))))
     lam = np.clip(target / (steps * np.where(step_var > 0, step_var, np.inf)), 0.0, 1.0)
-    return ptr, nbr, w.astype(np.float32), lam.astype(np.float32), steps
+    return (ptr, nbr, w.astype(np.float32), lam.astype(np.float32), steps), ca
 
 
 def smooth_normals(V, F, N, sigma):
@@ -425,17 +431,10 @@ def smooth_normals(V, F, N, sigma):
         Unit normals; a vertex whose diffused normal vanishes keeps its own.
     """
     V, F, N = _check_mesh(V, F, N)
-    sigma = float(sigma)
-    if not np.isfinite(sigma) or sigma < 0:
-        raise OptionError(f"sigma must be a finite length >= 0, got {sigma}")
+    sigma = _width(sigma)
     if sigma == 0 or len(F) == 0:
         return np.array(N, dtype=np.float64)
-    _compile()
-    ca = np.empty(F.shape)
-    _corner_areas_kernel(V, F, ca)
-    area = np.zeros(len(V))
-    _vertex_areas(F, ca, area)
-    plan = _diffusion(V, F, area, sigma)
+    plan, _ = _diffusion(V, F, sigma)
     if plan is None:
         return np.array(N, dtype=np.float64)
     ptr, nbr, w, lam, steps = plan
