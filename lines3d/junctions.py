@@ -13,6 +13,21 @@ import numpy as np
 NEIGHBOURS = 16
 
 
+def end_directions(points, offsets):
+    """(2 p, 2) unit outward directions of the strokes at their ends, from each end's neighbouring
+    point (row 2 s: the first end of stroke s, 2 s + 1: its last; 0 for a one-point stroke).
+
+    points : (n, 2) float; offsets : (p + 1,) int, stroke i is ``points[offsets[i]:offsets[i + 1]]``.
+    """
+    offsets = np.asarray(offsets, np.int64)
+    first, last = offsets[:-1], offsets[1:] - 1
+    e = np.stack([first, last], 1).reshape(-1)
+    inner = np.stack([np.minimum(first + 1, last), np.maximum(last - 1, first)], 1).reshape(-1)
+    d = points[e] - points[inner]
+    n = np.linalg.norm(d, axis=1, keepdims=True)
+    return np.divide(d, n, out=np.zeros_like(d), where=n > 0)
+
+
 def t_junctions(points, offsets, closed, layer, tol, margin=0.0, min_angle=0.0):
     """The open stroke ends that lie within ``tol`` of the inside of another stroke of their layer.
 
@@ -94,11 +109,7 @@ def t_junctions(points, offsets, closed, layer, tol, margin=0.0, min_angle=0.0):
     for side in (0, 1):
         tip = points[ends[target, side]]
         inside &= ~is_open[target] | (np.linalg.norm(E[:, None, None, :] - tip, axis=3) > tol)
-    # the ending stroke's direction at its end (from its neighbouring point)
-    e_pt = ends.reshape(-1)[eid]
-    prev = np.where(eid % 2 == 0, np.minimum(e_pt + 1, ends[eid // 2, 1]), np.maximum(e_pt - 1, ends[eid // 2, 0]))
-    u = points[e_pt] - points[prev]
-    u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-300)
+    u = end_directions(points, offsets)[eid]  # the ending stroke's direction at its end
     cos = np.abs((u[:, None, None, :] * d).sum(axis=3)) / np.maximum(np.sqrt(L2), 1e-300)
     steep = cos <= np.cos(np.radians(min_angle))
     dist = np.where(ok & inside & steep & (dist <= tol), dist, np.inf).reshape(q, 2 * k)

@@ -774,8 +774,8 @@ class Mesh:
                 pairs = np.sort(s.parent[s.edges[near]], axis=1)
                 fe = self.feature_edges(crease_angle)
                 drawn = np.sort(fe.crease_vertices[fe.kept(crease_min_length)], axis=1)
-                near = near[~np.isin(pairs[:, 0] * n + pairs[:, 1], drawn[:, 0] * n + drawn[:, 1])]
-                pairs = np.sort(s.parent[s.edges[near]], axis=1)
+                shared = ~np.isin(pairs[:, 0] * n + pairs[:, 1], drawn[:, 0] * n + drawn[:, 1])
+                near, pairs = near[shared], pairs[shared]
             if len(near):
                 _, group = np.unique(pairs, axis=0, return_inverse=True)
                 group = group.reshape(-1)

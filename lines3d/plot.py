@@ -700,6 +700,7 @@ def merge(S: Strokes, tolerance=0.5, merge_kinds=False, junctions=True) -> Strok
     if P == 0:
         return S
     from . import grid2d
+    from .junctions import end_directions
 
     _, layer = np.unique(np.char.add(np.where(S.hidden, "h:", "v:").astype(str), S.kind.astype(str)),
                          return_inverse=True)
@@ -723,7 +724,7 @@ def merge(S: Strokes, tolerance=0.5, merge_kinds=False, junctions=True) -> Strok
         ok &= ~self_pair | ((counts[a // 2] >= 3) & (lengths[a // 2] > 2 * tol))
         if group is not None:  # the two halves of a cut are joined back only at the end
             ok &= ~((group[a] >= 0) & (group[a] == group[b]))
-        out = _end_directions(S, ends)
+        out = end_directions(S.points, S.offsets)
         straight = -(out[a] * out[b]).sum(axis=1)  # 1: the join runs straight on, -1: it folds back
         ok &= straight >= FOLD  # a join never folds back (trim_reversals cuts folds)
         a, b, straight = a[ok], b[ok], straight[ok]
@@ -791,16 +792,6 @@ def merge(S: Strokes, tolerance=0.5, merge_kinds=False, junctions=True) -> Strok
         pieces.append(idx), closed.append(is_closed), kind.append(S.kind[seq[0][0]])
         hidden.append(S.hidden[seq[0][0]])
     return _gather(S, pieces, closed, kind, hidden)
-
-
-def _end_directions(S: Strokes, ends):
-    """(2 p, 2) unit outward directions of the strokes at their ends (0 for one-point strokes)."""
-    e = ends.reshape(-1)
-    inner = np.where(np.arange(len(e)) % 2 == 0, np.minimum(e + 1, np.repeat(S.offsets[1:] - 1, 2)),
-                     np.maximum(e - 1, np.repeat(S.offsets[:-1], 2)))
-    d = S.points[e] - S.points[inner]
-    n = np.linalg.norm(d, axis=1, keepdims=True)
-    return np.divide(d, n, out=np.zeros_like(d), where=n > 0)
 
 
 def _split_at_junctions(S: Strokes, tol, layer):
