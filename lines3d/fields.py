@@ -103,8 +103,8 @@ class ViewFields:
 
     @cached_property
     def contour_sigma(self):
-        """World width of the smoothing of the contour normals: ``contour_smoothing`` pixels at the
-        depth of the mesh's centre, or with ``"auto"`` the curvature's ``smoothing`` (mean edge lengths)
+        """World width of the smoothing of the contour normals: ``contour_smoothing`` pixels
+        (:attr:`pixel`), or with ``"auto"`` the curvature's ``smoothing`` (mean edge lengths)
         but at most ``CONTOUR_SMOOTHING_CAP`` pixels; rounded to a multiple of ``CONTOUR_SIGMA_STEP``
         mean edge lengths (so nearby views share one cached field), 0 under that step."""
         o, h = self.options, self.surface.mean_edge_length
@@ -118,10 +118,11 @@ class ViewFields:
 
     @cached_property
     def pixel(self):
-        """World length of one pixel at the view depth of the centre of the mesh's bounding box."""
-        lo, hi = self.mesh.bounding_box
-        depth = float(self.camera.to_view(0.5 * (lo + hi)[None])[0, 2])
-        return float(self.camera.pixel_size(abs(depth) if self.camera.perspective else 1.0))
+        """World length of one pixel at the mesh's median view depth: the measure
+        :func:`lines3d.scale.auto_smoothing` takes too (:func:`lines3d.scale.pixel_length`)."""
+        from .scale import pixel_length
+
+        return pixel_length(self.camera, self.mesh.depth_sample(self.options["crease_angle"]))
 
     @cached_property
     def depth_buffer(self):

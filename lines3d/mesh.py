@@ -517,15 +517,9 @@ class Mesh:
         return self.vertices if used.all() else self.vertices[used]
 
     @cached_property
-    def bounding_box(self):
-        """(lo (3,), hi (3,)): the bounding box of the referenced vertices."""
-        lo, hi = column_box(self.referenced_points)
-        return _frozen(lo), _frozen(hi)
-
-    @property
     def bounding_radius(self):
         """Half the diagonal of the bounding box of the referenced vertices."""
-        lo, hi = self.bounding_box
+        lo, hi = column_box(self.referenced_points)
         return float(0.5 * np.linalg.norm(hi - lo))
 
     # --- topology -----------------------------------------------------------------
@@ -669,10 +663,10 @@ class Mesh:
         the smooth surface (cached): where :func:`lines3d.scale.auto_smoothing` measures a view's depth."""
         key = ("depth sample", float(crease_angle))
         if key not in self._cache:
-            from .scale import DEPTH_SAMPLES, _sample
+            from .scale import DEPTH_SAMPLES, sample_indices
 
             V = self.smooth_surface(crease_angle).vertices
-            self._cache[key] = _frozen(V[_sample(len(V), DEPTH_SAMPLES)])
+            self._cache[key] = _frozen(V[sample_indices(len(V), DEPTH_SAMPLES)])
         return self._cache[key]
 
     def cleaned(self) -> "Mesh":

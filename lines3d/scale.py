@@ -50,7 +50,7 @@ DEPTH_SAMPLES = 1024
 MAD_SIGMA = 1.4826
 
 
-def _sample(n, k=SAMPLES):
+def sample_indices(n, k=SAMPLES):
     """(min(n, k),) sorted vertex indices: all n of them, or k of them drawn with seed 0."""
     if n <= k:
         return np.arange(n)
@@ -109,7 +109,7 @@ def surface_noise(vertices, faces, normals):
     rim |= (sp.csr_matrix((np.ones(len(i)), (i, j)), shape=(n, n)) @ rim) > 0  # and their neighbours
     used = np.zeros(n, bool)
     used[F.reshape(-1)] = True
-    idx = _sample(n)
+    idx = sample_indices(n)
     idx = idx[used[idx] & ~rim[idx]]
     if not len(idx) or not h > 0:
         return 0.0
@@ -141,7 +141,7 @@ def feature_radius(k1, mean_edge_length, noise=0.0):
     float
     """
     h = float(mean_edge_length)
-    k = np.abs(np.asarray(k1, np.float64)[_sample(len(k1))])
+    k = np.abs(np.asarray(k1, np.float64)[sample_indices(len(k1))])
     k = k[np.isfinite(k)]
     if not len(k) or not h > 0:
         return np.inf

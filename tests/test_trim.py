@@ -169,8 +169,9 @@ def test_contour_smoothing_is_rounded_to_steps_of_the_edge_length(bumpy_sphere):
     mesh, h = bumpy_sphere
     cam = lines3d.Camera.fit(mesh, direction=(0.4, 0.3, 1.0), width=800, height=600)
     hs = mesh.smooth_surface(45.0).mean_edge_length
-    lo, hi = mesh.bounding_box
-    px = float(cam.pixel_size(cam.to_view(0.5 * (lo + hi)[None])[0, 2]))  # a pixel at the mesh's centre
+    from lines3d.scale import pixel_length
+
+    px = pixel_length(cam, mesh.depth_sample(45.0))  # a pixel at the mesh's median depth
 
     def sigma(width_px):
         return ViewFields(mesh, cam, dict(DEFAULTS, contour_smoothing=width_px)).contour_sigma
