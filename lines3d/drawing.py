@@ -340,15 +340,12 @@ TRIM_GAP = 2.0
 def _refined(P: Polylines, kind, fields) -> Polylines:
     """A view-dependent kind's chained lines, cut where its ``trim`` attribute is negative over a
     visible stretch, without the loops too small to draw (see :mod:`lines3d.lines`)."""
-    crease = P.attrs.get("crease")
-    if crease is not None:  # read here, and not drawn
-        P = Polylines(P.points, P.offsets, {k: v for k, v in P.attrs.items() if k != "crease"}, P.closed)
     if kind.trim is None or not len(P):
-        return P
+        return Polylines(P.points, P.offsets, {k: v for k, v in P.attrs.items() if k != "crease"}, P.closed)
     from .strokes import PEN_WIDTH, drop_small_loops, project, trim_negative_runs
 
-    if crease is not None:  # the trim drops its attribute, and keeps the others with their points
-        P.attrs["crease"] = crease
+    # the trim drops its own attribute and keeps the others with their points; "crease" is read here
+    # and not drawn
     P = trim_negative_runs(P, kind.trim, project(fields.camera, P.points)[0], TRIM_GAP)
     exempt = P.attrs.pop("crease", None)
     return drop_small_loops(P, project(fields.camera, P.points)[0], kind.min_loop * fields.surface.mean_edge_length,
