@@ -88,36 +88,38 @@ def t_junctions(points, offsets, closed, layer, tol, margin=0.0, min_angle=0.0):
     E = points[ends.reshape(-1)[eid]]
     reach = tol + 0.5 * (float(seg.max()) if len(seg) else 0.0)
     _, near = grid2d.knn(grid2d.build(points, min_cell=tol), E, NEIGHBOURS, reach * (1 + 1e-9))
-    # each candidate point j gives the segments (j - 1, j) and (j, j + 1) of its stroke
+    # each candidate point j gives the segments (j - 1, j) and (j, j + 1) of its stroke; the candidates
+    # are kept flat (end row, slot) and narrowed step by step, the costly tests on the few left
     q, k = near.shape
-    j = np.repeat(near[:, :, None], 2, axis=2) + np.array([-1, 0])  # first point of each segment
-    ok = (near[:, :, None] >= 0) & (j >= 0) & (j < len(points) - 1)
-    jc = np.clip(j, 0, len(points) - 2)
-    ok &= same[jc] & (sid[jc] != (eid // 2)[:, None, None])
-    ok &= np.asarray(layer)[sid[jc]] == np.asarray(layer)[eid // 2][:, None, None]
-    A, B = points[jc], points[jc + 1]
-    d = B - A
-    L2 = (d * d).sum(axis=3)
-    w = E[:, None, None, :] - A
-    t = np.clip(np.divide((w * d).sum(axis=3), L2, out=np.zeros_like(L2), where=L2 > 0), 0.0, 1.0)
-    dist = np.linalg.norm(w - t[..., None] * d, axis=3)
-    at = arc[jc] + t * seg[jc]
-    target = sid[jc]
+    row = np.repeat(np.arange(q), 2 * k)
+    slot = np.tile(np.arange(2 * k), q)
+    j = (np.repeat(near, 2, axis=1) + np.tile([-1, 0], k)).reshape(-1)  # first point of each segment
+    keep = (np.repeat(near, 2, axis=1).reshape(-1) >= 0) & (j >= 0) & (j < len(points) - 1)
+    row, slot, j = row[keep], slot[keep], j[keep]
+    mine = eid[row] // 2
+    keep = same[j] & (sid[j] != mine) & (np.asarray(layer)[sid[j]] == np.asarray(layer)[mine])
+    row, slot, j = row[keep], slot[keep], j[keep]
+    A, d = points[j], points[j + 1] - points[j]
+    L2 = (d * d).sum(axis=1)
+    w = E[row] - A
+    t = np.clip(np.divide((w * d).sum(axis=1), L2, out=np.zeros_like(L2), where=L2 > 0), 0.0, 1.0)
+    dist = np.linalg.norm(w - t[:, None] * d, axis=1)
+    keep = dist <= tol
+    row, slot, j, t, dist, d, L2 = row[keep], slot[keep], j[keep], t[keep], dist[keep], d[keep], L2[keep]
+    target = sid[j]
+    at = arc[j] + t * seg[j]
     room = max(tol, margin)
-    inside = ~is_open[target] | ((at >= room) & (at <= total[target] - room))
+    ok = ~is_open[target] | ((at >= room) & (at <= total[target] - room))
     # an end within tol of one of an open target's ends is an end-to-end join, not a T
     for side in (0, 1):
-        tip = points[ends[target, side]]
-        inside &= ~is_open[target] | (np.linalg.norm(E[:, None, None, :] - tip, axis=3) > tol)
-    u = end_directions(points, offsets)[eid]  # the ending stroke's direction at its end
-    cos = np.abs((u[:, None, None, :] * d).sum(axis=3)) / np.maximum(np.sqrt(L2), 1e-300)
-    steep = cos <= np.cos(np.radians(min_angle))
-    dist = np.where(ok & inside & steep & (dist <= tol), dist, np.inf).reshape(q, 2 * k)
-    best = np.argmin(dist, axis=1)
-    hit = np.isfinite(dist[np.arange(q), best])
-    if not hit.any():
+        ok &= ~is_open[target] | (np.linalg.norm(E[row] - points[ends[target, side]], axis=1) > tol)
+    u = end_directions(points, offsets)[eid[row]]  # the ending stroke's direction at its end
+    cos = np.abs((u * d).sum(axis=1)) / np.maximum(np.sqrt(L2), 1e-300)
+    ok &= cos <= np.cos(np.radians(min_angle))
+    if not ok.any():
         return empty
-    rows = np.flatnonzero(hit)
-    pick = best[rows]
-    return (eid[rows].astype(np.int64), target.reshape(q, -1)[rows, pick].astype(np.int64),
-            jc.reshape(q, -1)[rows, pick].astype(np.int64), t.reshape(q, -1)[rows, pick])
+    row, slot, j, t, dist, target = row[ok], slot[ok], j[ok], t[ok], dist[ok], target[ok]
+    # per end the nearest (the first slot of equals)
+    order = np.lexsort((slot, dist, row))
+    first = order[np.r_[True, row[order][1:] != row[order][:-1]]]
+    return (eid[row[first]].astype(np.int64), target[first].astype(np.int64), j[first].astype(np.int64), t[first])
