@@ -4,7 +4,7 @@
     python benchmarks/ab_cli.py --base a4fd5f7 cached    # --cache-dir runs (after one that fills it)
     python benchmarks/ab_cli.py --base a4fd5f7 perview   # API per-view medians at 268k and 1M (7 views a run)
 
-These machines' speed moves by 2x and more within minutes (benchmarks/README.md, "The VM's memory"), so
+These machines' speed moves by 2x and more within minutes (benchmarks/RESULTS.md, "The machine's speed"), so
 absolute seconds from different times do not compare. This script runs the two versions back to back,
 in alternating order, on the 1M mesh with the six classes, and reports each side's median and the ratio:
 a figure that the machine's state mostly cancels out of. The base revision is checked out with ``git

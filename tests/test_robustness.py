@@ -931,8 +931,8 @@ def test_two_million_faces_draw_in_linear_time():
     """Repair, curvature and contours of a 2M-face torus (from a soup, so the weld runs too) against
     a 500k-face one in the same process: 4x the faces must cost well under 16x the CPU time (a
     quadratic step). CPU time (all threads), not wall time: on the shared 2-core machine other jobs
-    made the wall ratio anything from 5x to 17x, the CPU ratio 4.7x to 8.2x (benchmarks/README.md,
-    "scaling", which also shows where the excess over 4x goes: fresh-allocation page faults)."""
+    made the wall ratio anything from 5x to 17x, the CPU ratio 4.7x to 8.2x (benchmarks/RESULTS.md,
+    "Load, repair and extract", which also shows where the excess over 4x goes: fresh-allocation page faults)."""
     def draw(nu):
         V, F = meshes.soup(*meshes.torus(1.0, 0.4, nu, nu))
         mesh = lines3d.Mesh(V, F)
