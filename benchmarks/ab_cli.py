@@ -53,6 +53,10 @@ def checkout(rev):
         os.makedirs(WORK, exist_ok=True)
         subprocess.run(["git", "-C", ROOT, "worktree", "add", "--detach", "-f", path, rev], check=True,
                        capture_output=True)
+        if os.path.exists(os.path.join(path, "setup.py")):
+            # commits with compiled kernels import only once their extensions are built
+            subprocess.run([sys.executable, "setup.py", "-q", "build_ext", "--inplace"], cwd=path, check=True,
+                           capture_output=True)
     return path
 
 
