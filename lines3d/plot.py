@@ -47,6 +47,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .chain import ranges, selected_ranges
+from .compiled import plot as _compiled
 from .errors import OptionError, nonnegative
 from .strokes import PEN_WIDTH, subdivision
 
@@ -528,9 +529,10 @@ def drop_doubles(S: Strokes, tolerance=1.0, max_angle=30.0, kinds=DOUBLES_KINDS)
     _, near = grid2d.knn(g, X, 16, float(tol) * (1 + 1e-9))
     doubled = np.zeros(len(X), bool)
     f = np.ascontiguousarray
-    _compiled()["_doubled_of"](near, g.points, f(L.tangents, dtype=np.float64), f(arc_length(D)),
-                               f(lengths[sid]), f(~M.closed[sid]), f(sid), f(layer[sid]), f(rank[sid]),
-                               float(cos_max), 1e-9 * (1 + tol), SELF_GAP * tol, doubled)
+    _compiled.doubled_of(near, g.points, f(L.tangents, dtype=np.float64), f(arc_length(D), dtype=np.float64),
+                         f(lengths[sid], dtype=np.float64), f(~M.closed[sid]).view(np.uint8),
+                         f(sid, dtype=np.int64), f(layer[sid], dtype=np.int64), f(rank[sid], dtype=np.int64),
+                         float(cos_max), 1e-9 * (1 + tol), SELF_GAP * tol, doubled.view(np.uint8))
     # ignore doubled runs shorter than tol (a crossing, a touch at a junction)
     doubled &= ~_short_runs(doubled, np.linalg.norm(np.diff(X, axis=0), axis=1), sid, tol)
     touched = np.bincount(sid[doubled], minlength=len(M)) > 0
@@ -581,33 +583,6 @@ def _in_layer_order(S: Strokes, parts) -> Strokes:
     for hidden, kind in dict.fromkeys(zip(S.hidden.tolist(), S.kind.tolist())):
         out.extend(P.select((P.hidden == hidden) & (P.kind == kind)) for P in parts)
     return Strokes.concatenate(out, size=S.size)
-
-
-def _doubled_of(near, P, T, arc, total, is_open, sid, layer, rank, cos_max, eps, self_gap, out):
-    """Compiled test of :func:`drop_doubles`: out[i] = a sample near[i] (-1 pads) of a better-ranked
-    stroke of i's layer runs alongside P[i], or one of i's own stroke more than ``self_gap`` before it."""
-    for i in range(P.shape[0]):
-        for q in range(near.shape[1]):
-            j = near[i, q]
-            if j < 0:
-                break
-            if layer[j] != layer[i]:
-                continue
-            if sid[j] == sid[i]:
-                # a stroke running back alongside itself (a fold too gradual to be a reversal): its
-                # later part, more than SELF_GAP tolerances further along, is the double
-                gap = arc[i] - arc[j]
-                if gap <= self_gap or (not is_open[i] and total[i] - gap <= self_gap):
-                    continue
-            elif rank[j] >= rank[i]:
-                continue
-            if abs(T[i, 0] * T[j, 0] + T[i, 1] * T[j, 1]) < cos_max:
-                continue
-            along = arc[j] + (P[i, 0] - P[j, 0]) * T[j, 0] + (P[i, 1] - P[j, 1]) * T[j, 1]
-            if is_open[j] and (along < -eps or along > total[j] + eps):
-                continue
-            out[i] = True
-            break
 
 
 class _Samples:
@@ -933,8 +908,8 @@ def simplify(S: Strokes, tolerance=0.1, keep=None) -> Strokes:
 def _polyline_distance(points, poly):
     """(n,) distance of each point (n, 2) to the polyline ``poly`` (k, 2)."""
     out = np.empty(len(points))
-    _compiled()["_point_polyline_distance"](np.ascontiguousarray(points, dtype=np.float64),
-                                            np.ascontiguousarray(poly, dtype=np.float64), out)
+    _compiled.point_polyline_distance(np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2),
+                                      np.ascontiguousarray(poly, dtype=np.float64).reshape(-1, 2), out)
     return out
 
 
@@ -952,43 +927,11 @@ def _first_alongside(X, TX, P, TP, arc, total, is_open, tol, cos_max, k=4):
     X = np.ascontiguousarray(X, dtype=np.float64)
     _, near = grid2d.knn(g, X, k, float(tol) * (1 + 1e-9))  # nearest first, -1 pads
     f = np.ascontiguousarray
-    _compiled()["_first_alongside_of"](near, X, f(TX, dtype=np.float64), g.points, f(TP, dtype=np.float64),
-                                       f(arc, dtype=np.float64), f(total, dtype=np.float64),
-                                       f(is_open, dtype=np.bool_), float(cos_max), 1e-9 * (1 + float(tol)), out)
+    _compiled.first_alongside_of(near, X, f(TX, dtype=np.float64), g.points, f(TP, dtype=np.float64),
+                                 f(arc, dtype=np.float64), f(total, dtype=np.float64),
+                                 f(is_open, dtype=np.bool_).view(np.uint8), float(cos_max), 1e-9 * (1 + float(tol)),
+                                 out)
     return out
-
-
-def _first_alongside_of(near, X, TX, P, TP, arc, total, is_open, cos_max, eps, out):
-    """Compiled test of :func:`_first_alongside`: out[i] = the first of near[i] (-1 pads) alongside X[i]."""
-    for i in range(X.shape[0]):
-        for q in range(near.shape[1]):
-            j = near[i, q]
-            if j < 0:
-                break
-            if abs(TX[i, 0] * TP[j, 0] + TX[i, 1] * TP[j, 1]) < cos_max:
-                continue
-            along = arc[j] + (X[i, 0] - P[j, 0]) * TP[j, 0] + (X[i, 1] - P[j, 1]) * TP[j, 1]
-            if is_open[j] and (along < -eps or along > total[j] + eps):
-                continue
-            out[i] = j
-            break
-
-
-def _point_polyline_distance(P, Q, out):
-    """out[i] = distance of point P[i] (n, 2) to the polyline Q (k, 2); compiled."""
-    for i in range(P.shape[0]):
-        px, py = P[i, 0], P[i, 1]
-        best = math.sqrt((px - Q[0, 0]) ** 2 + (py - Q[0, 1]) ** 2)
-        for j in range(Q.shape[0] - 1):
-            ax, ay = Q[j, 0], Q[j, 1]
-            bx, by = Q[j + 1, 0] - ax, Q[j + 1, 1] - ay
-            L2 = bx * bx + by * by
-            t = ((px - ax) * bx + (py - ay) * by) / L2 if L2 > 0 else 0.0
-            t = min(1.0, max(0.0, t))
-            d = math.sqrt((px - ax - t * bx) ** 2 + (py - ay - t * by) ** 2)
-            if d < best:
-                best = d
-        out[i] = best
 
 
 def trim_reversals(S: Strokes, tolerance=1.0, max_turn=155.0, simplify_tolerance=None) -> Strokes:
@@ -1240,301 +1183,16 @@ def _neighbours(A, B, k):
 
 
 def _improve(A, B, perm, flip, pen, nbr, kicks, seed=0):
-    """Local search (2-opt, or-opt) and ``kicks`` rounds of iterated local search; compiled."""
+    """Local search (2-opt, or-opt) and ``kicks`` rounds of iterated local search
+    (:func:`lines3d.compiled.plot.ils`)."""
     perm, flip = perm.astype(np.int64).copy(), flip.astype(np.bool_).copy()
     has_pen = pen is not None
-    pen_xy = np.zeros(2) if pen is None else np.asarray(pen, float)
-    _ils(np.ascontiguousarray(A, float), np.ascontiguousarray(B, float), perm, flip, pen_xy, has_pen, nbr,
-         int(kicks), int(seed))
+    pen_xy = np.zeros(2) if pen is None else np.asarray(pen, float).reshape(2)
+    state = (int(seed) * 0x9E3779B97F4A7C15 + 0x2545F4914F6CDD1D) % 2 ** 64  # the xorshift64* state
+    _compiled.ils(np.ascontiguousarray(A, dtype=np.float64), np.ascontiguousarray(B, dtype=np.float64), perm,
+                  flip.view(np.uint8), float(pen_xy[0]), float(pen_xy[1]), has_pen,
+                  np.ascontiguousarray(nbr, dtype=np.int64), int(kicks), state)
     return perm, flip
-
-
-# The ordering kernels: plain Python until _compiled() replaces each by its numba compilation
-# (cached on disk), so importing this module does not import numba.
-_KERNELS = ("_sxy", "_exy", "_d", "_cost", "_reverse", "_relocate", "_touch", "_try_item", "_local_search", "_next",
-            "_copy_order", "_kicks", "_point_polyline_distance", "_first_alongside_of", "_doubled_of")
-
-
-def _compiled():
-    """Compile (or load from the disk cache) the ordering kernels; returns this module's namespace."""
-    from ._jit import compile_kernels
-
-    return compile_kernels(globals(), _KERNELS)
-
-
-def _sxy(A, B, perm, flip, i):
-    it = perm[i]
-    if flip[i]:
-        return B[it, 0], B[it, 1]
-    return A[it, 0], A[it, 1]
-
-
-def _exy(A, B, perm, flip, i):
-    it = perm[i]
-    if flip[i]:
-        return A[it, 0], A[it, 1]
-    return B[it, 0], B[it, 1]
-
-
-def _d(ax, ay, bx, by):
-    return math.sqrt((ax - bx) ** 2 + (ay - by) ** 2)
-
-
-def _cost(A, B, perm, flip, pen, has_pen):
-    n = len(perm)
-    c = 0.0
-    if n and has_pen:
-        sx, sy = _sxy(A, B, perm, flip, 0)
-        c += _d(pen[0], pen[1], sx, sy)
-    for i in range(1, n):
-        ex, ey = _exy(A, B, perm, flip, i - 1)
-        sx, sy = _sxy(A, B, perm, flip, i)
-        c += _d(ex, ey, sx, sy)
-    return c
-
-
-def _reverse(perm, flip, pos, i, j):
-    """Reverse positions i..j, flipping each stroke."""
-    lo, hi = i, j
-    while lo < hi:
-        perm[lo], perm[hi] = perm[hi], perm[lo]
-        f = flip[lo]
-        flip[lo] = not flip[hi]
-        flip[hi] = not f
-        lo += 1
-        hi -= 1
-    if lo == hi:
-        flip[lo] = not flip[lo]
-    for t in range(i, j + 1):
-        pos[perm[t]] = t
-
-
-def _relocate(perm, flip, pos, i, j, u, rev, tmp_p, tmp_f):
-    """Move positions i..j to just after position u (u = -1: to the front), reversed if ``rev``."""
-    n = len(perm)
-    m = 0
-    if u == -1:
-        for t in range(j - i + 1):
-            s = j - t if rev else i + t
-            tmp_p[m], tmp_f[m] = perm[s], flip[s] != rev
-            m += 1
-    for t in range(n):
-        if i <= t <= j:
-            continue
-        tmp_p[m], tmp_f[m] = perm[t], flip[t]
-        m += 1
-        if t == u:
-            for r in range(j - i + 1):
-                s = j - r if rev else i + r
-                tmp_p[m], tmp_f[m] = perm[s], flip[s] != rev
-                m += 1
-    for t in range(n):
-        perm[t], flip[t] = tmp_p[t], tmp_f[t]
-        pos[perm[t]] = t
-
-
-def _touch(perm, touched, m, t):
-    """Record the item at position t (if there is one) in touched[m]; return the new count."""
-    if 0 <= t < len(perm):
-        touched[m] = perm[t]
-        return m + 1
-    return m
-
-
-def _try_item(A, B, perm, flip, pos, pen, has_pen, nbr, a, touched, tmp_p, tmp_f):
-    """Apply the first improving 2-opt or or-opt move around item ``a``; return how many items it
-    wrote to ``touched`` (the ends of the changed links), 0 when no move improves."""
-    n = len(perm)
-    eps = 1e-9
-    p = pos[a]
-    for kk in range(nbr.shape[1]):
-        c = nbr[a, kk]
-        if c < 0:
-            break
-        q = pos[c]
-        lo, hi = min(p, q), max(p, q)
-        for form in range(2):
-            i, j = (lo + 1, hi) if form == 0 else (lo, hi - 1)
-            if i > j:
-                continue
-            sx, sy = _sxy(A, B, perm, flip, i)
-            ex, ey = _exy(A, B, perm, flip, j)
-            delta = 0.0
-            if i > 0 or has_pen:
-                if i > 0:
-                    lx, ly = _exy(A, B, perm, flip, i - 1)
-                else:
-                    lx, ly = pen[0], pen[1]
-                delta += _d(lx, ly, ex, ey) - _d(lx, ly, sx, sy)
-            if j + 1 < n:
-                rx, ry = _sxy(A, B, perm, flip, j + 1)
-                delta += _d(sx, sy, rx, ry) - _d(ex, ey, rx, ry)
-            if delta < -eps:
-                m = _touch(perm, touched, 0, i - 1)
-                m = _touch(perm, touched, m, i)
-                m = _touch(perm, touched, m, j)
-                m = _touch(perm, touched, m, j + 1)
-                _reverse(perm, flip, pos, i, j)
-                return m
-    for L in range(1, 4):
-        for side in range(2):
-            if L == 1 and side == 1:
-                continue
-            i, j = (p, p + L - 1) if side == 0 else (p - L + 1, p)
-            if i < 0 or j >= n or L >= n:
-                continue
-            sx, sy = _sxy(A, B, perm, flip, i)
-            ex, ey = _exy(A, B, perm, flip, j)
-            has_l = i > 0 or has_pen
-            if i > 0:
-                lx, ly = _exy(A, B, perm, flip, i - 1)
-            else:
-                lx, ly = pen[0], pen[1]
-            has_r = j + 1 < n
-            rx, ry = (0.0, 0.0)
-            if has_r:
-                rx, ry = _sxy(A, B, perm, flip, j + 1)
-            gain = 0.0
-            if has_l:
-                gain += _d(lx, ly, sx, sy)
-            if has_r:
-                gain += _d(ex, ey, rx, ry)
-            if has_l and has_r:
-                gain -= _d(lx, ly, rx, ry)
-            if gain <= eps:
-                continue
-            for end in range(2):
-                e_it = perm[i] if end == 0 else perm[j]
-                for kk in range(nbr.shape[1]):
-                    c = nbr[e_it, kk]
-                    if c < 0:
-                        break
-                    q = pos[c]
-                    if i <= q <= j:
-                        continue
-                    for u in range(q - 1, q + 1):
-                        if u < -1 or i - 1 <= u <= j:
-                            continue
-                        v = u + 1
-                        hl = u >= 0 or has_pen
-                        if u >= 0:
-                            ax, ay = _exy(A, B, perm, flip, u)
-                        else:
-                            ax, ay = pen[0], pen[1]
-                        hr = v < n
-                        bx, by = (0.0, 0.0)
-                        if hr:
-                            bx, by = _sxy(A, B, perm, flip, v)
-                        base = _d(ax, ay, bx, by) if hl and hr else 0.0
-                        for rev in range(2):
-                            if rev == 0:
-                                ins = (_d(ax, ay, sx, sy) if hl else 0.0) + (_d(ex, ey, bx, by) if hr else 0.0)
-                            else:
-                                ins = (_d(ax, ay, ex, ey) if hl else 0.0) + (_d(sx, sy, bx, by) if hr else 0.0)
-                            if ins - base - gain < -eps:
-                                m = _touch(perm, touched, 0, i - 1)
-                                m = _touch(perm, touched, m, i)
-                                m = _touch(perm, touched, m, j)
-                                m = _touch(perm, touched, m, j + 1)
-                                m = _touch(perm, touched, m, u)
-                                m = _touch(perm, touched, m, v)
-                                _relocate(perm, flip, pos, i, j, u, rev == 1, tmp_p, tmp_f)
-                                return m
-    return 0
-
-
-def _local_search(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touched, tmp_p, tmp_f):
-    n = len(perm)
-    sp = 0
-    for a in range(n):
-        if active[a]:
-            stack[sp] = a
-            sp += 1
-    while sp > 0:
-        sp -= 1
-        a = stack[sp]
-        active[a] = False
-        m = _try_item(A, B, perm, flip, pos, pen, has_pen, nbr, a, touched, tmp_p, tmp_f)
-        if m > 0:
-            for t in range(m):
-                b = touched[t]
-                if not active[b]:
-                    active[b] = True
-                    stack[sp] = b
-                    sp += 1
-            if not active[a]:
-                active[a] = True
-                stack[sp] = a
-                sp += 1
-
-
-def _ils(A, B, perm, flip, pen, has_pen, nbr, kicks, seed):
-    """Local search, then ``kicks`` segment swaps each followed by local search, keeping improvements."""
-    k = _compiled()
-    n = len(perm)
-    pos = np.empty(n, np.int64)
-    pos[perm] = np.arange(n)
-    work = (np.empty(n, np.int64), np.empty(8, np.int64), np.empty(n, np.int64), np.empty(n, np.bool_))
-    k["_kicks"](A, B, perm, flip, pos, pen, has_pen, nbr, np.ones(n, np.bool_), *work, int(kicks),
-                np.uint64((seed * 0x9E3779B97F4A7C15 + 0x2545F4914F6CDD1D) % 2 ** 64), perm.copy(), flip.copy())
-
-
-def _next(state):
-    """xorshift64* step: advances ``state`` (a (1,) uint64 array) in place and returns a 64-bit output."""
-    x = state[0]
-    x ^= x >> np.uint64(12)
-    x ^= x << np.uint64(25)
-    x ^= x >> np.uint64(27)
-    state[0] = x
-    return x * np.uint64(0x2545F4914F6CDD1D)
-
-
-def _copy_order(perm, flip, to_perm, to_flip):
-    """to_perm[:] = perm and to_flip[:] = flip, as element loops: numba's slice assignment checks shapes
-    with an error message whose string formatting adds seconds to the first-ever compile."""
-    for t in range(perm.shape[0]):
-        to_perm[t], to_flip[t] = perm[t], flip[t]
-
-
-def _kicks(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touched, tmp_p, tmp_f, kicks, seed,
-           bperm, bflip):
-    """The compiled iterated local search: a local search, then ``kicks`` rounds of a random swap of
-    two adjacent runs (each at most 50 strokes) followed by a local search, keeping a round only if
-    it shortens the travel. ``bperm``, ``bflip``: copies of ``perm``, ``flip`` (the best so far)."""
-    _local_search(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touched, tmp_p, tmp_f)
-    n = len(perm)
-    if n < 8 or kicks <= 0:
-        return
-    best = _cost(A, B, perm, flip, pen, has_pen)
-    _copy_order(perm, flip, bperm, bflip)
-    state = np.empty(1, np.uint64)
-    state[0] = seed if seed != 0 else np.uint64(1)
-    span = min(50, n // 3)
-    for _ in range(kicks):
-        p1 = 1 + np.int64(_next(state) % np.uint64(n - 3))
-        p2 = min(p1 + 1 + np.int64(_next(state) % np.uint64(span)), n - 1)
-        p3 = min(p2 + 1 + np.int64(_next(state) % np.uint64(span)), n)
-        w = p1
-        for src in range(p2, p3):
-            perm[w], flip[w] = bperm[src], bflip[src]
-            w += 1
-        for src in range(p1, p2):
-            perm[w], flip[w] = bperm[src], bflip[src]
-            w += 1
-        for t in range(p1, p3):
-            pos[perm[t]] = t
-        for t in (p1 - 1, p1, p1 + p3 - p2 - 1, p1 + p3 - p2, p3 - 1, p3):
-            if 0 <= t < n:
-                active[perm[t]] = True
-        _local_search(A, B, perm, flip, pos, pen, has_pen, nbr, active, stack, touched, tmp_p, tmp_f)
-        c = _cost(A, B, perm, flip, pen, has_pen)
-        if c < best - 1e-9:
-            best = c
-            _copy_order(perm, flip, bperm, bflip)
-        else:
-            _copy_order(bperm, bflip, perm, flip)
-            for t in range(n):
-                pos[perm[t]] = t
 
 
 # --- the pipeline -------------------------------------------------------------------------------------

@@ -320,6 +320,22 @@ def test_ordering_is_deterministic():
     assert np.array_equal(order(S).points, order(S).points)
 
 
+@pytest.mark.parametrize("seed, n, origin, kicks, expected, travel", [
+    (7, 400, (0.0, 0.0), None, "148a4e80430bcdad", 9042.840503227577),
+    (8, 400, None, None, "78022df347ff9551", 8661.876959332498),
+    (9, 1500, (250.0, 0.0), 40, "a9f6e83412c08fd2", 15155.108425609353),
+    (10, 30, (0.0, 0.0), None, "4d9e4cfa3e4627a6", 2673.1940414403934)])
+def test_ordering_is_the_numba_kernels_order(seed, n, origin, kicks, expected, travel):
+    # the digests of the orders (strokes, directions, loop starts) the numba kernels gave at c663ba7,
+    # before the local search was compiled with Cython: the port searches exactly as they did
+    import hashlib
+
+    S = random_strokes(np.random.default_rng(seed), n, ("contours", "creases"))
+    T = order(S, origin=origin, kicks=kicks)
+    assert hashlib.sha256(T.points.tobytes() + T.offsets.tobytes() + T.closed.tobytes()).hexdigest()[:16] == expected
+    assert pen_up_travel(T, origin) == travel
+
+
 # --- statistics ----------------------------------------------------------------------------------------------
 
 
