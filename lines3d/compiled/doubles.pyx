@@ -15,27 +15,30 @@ def doubled_of(const i64[:, ::1] near, const double[:, ::1] P, const double[:, :
     ``self_gap`` before it along the stroke. T (n, 2) unit tangents; arc, total, is_open, sid, layer,
     rank (n,): each sample's arc position, its stroke's length, openness, id, layer and rank."""
     cdef Py_ssize_t i, q
-    cdef i64 j
-    cdef double gap, along
+    cdef i64 j, layer_i, sid_i, rank_i
+    cdef double gap, along, px, py, tx, ty, arc_i, total_i
+    cdef bint open_i
     with nogil:
         for i in range(P.shape[0]):
+            layer_i, sid_i, rank_i, open_i = layer[i], sid[i], rank[i], is_open[i]
+            px, py, tx, ty, arc_i, total_i = P[i, 0], P[i, 1], T[i, 0], T[i, 1], arc[i], total[i]
             for q in range(near.shape[1]):
                 j = near[i, q]
                 if j < 0:
                     break
-                if layer[j] != layer[i]:
+                if layer[j] != layer_i:
                     continue
-                if sid[j] == sid[i]:
+                if sid[j] == sid_i:
                     # a stroke running back alongside itself: its later part, more than self_gap
                     # further along, is the double
-                    gap = arc[i] - arc[j]
-                    if gap <= self_gap or (not is_open[i] and total[i] - gap <= self_gap):
+                    gap = arc_i - arc[j]
+                    if gap <= self_gap or (not open_i and total_i - gap <= self_gap):
                         continue
-                elif rank[j] >= rank[i]:
+                elif rank[j] >= rank_i:
                     continue
-                if fabs(T[i, 0] * T[j, 0] + T[i, 1] * T[j, 1]) < cos_max:
+                if fabs(tx * T[j, 0] + ty * T[j, 1]) < cos_max:
                     continue
-                along = arc[j] + (P[i, 0] - P[j, 0]) * T[j, 0] + (P[i, 1] - P[j, 1]) * T[j, 1]
+                along = arc[j] + (px - P[j, 0]) * T[j, 0] + (py - P[j, 1]) * T[j, 1]
                 if is_open[j] and (along < -eps or along > total[j] + eps):
                     continue
                 out[i] = True
@@ -51,16 +54,17 @@ def first_alongside_of(const i64[:, ::1] near, const double[:, ::1] X, const dou
     arc[j] + (X[i] - P[j]) . TP[j] lies in [0, total[j]] (within eps) where is_open[j]; else left."""
     cdef Py_ssize_t i, q
     cdef i64 j
-    cdef double along
+    cdef double along, px, py, tx, ty
     with nogil:
         for i in range(X.shape[0]):
+            px, py, tx, ty = X[i, 0], X[i, 1], TX[i, 0], TX[i, 1]
             for q in range(near.shape[1]):
                 j = near[i, q]
                 if j < 0:
                     break
-                if fabs(TX[i, 0] * TP[j, 0] + TX[i, 1] * TP[j, 1]) < cos_max:
+                if fabs(tx * TP[j, 0] + ty * TP[j, 1]) < cos_max:
                     continue
-                along = arc[j] + (X[i, 0] - P[j, 0]) * TP[j, 0] + (X[i, 1] - P[j, 1]) * TP[j, 1]
+                along = arc[j] + (px - P[j, 0]) * TP[j, 0] + (py - P[j, 1]) * TP[j, 1]
                 if is_open[j] and (along < -eps or along > total[j] + eps):
                     continue
                 out[i] = j
