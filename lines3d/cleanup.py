@@ -1,7 +1,7 @@
 """The strokes' clean-up between dedupe and ordering (steps 2-4 of :func:`lines3d.plot.process`).
 
-:func:`merge` joins ends within a pen width (and draws on from T junctions), :func:`drop_short` and
-:func:`drop_weak` leave strokes out, :func:`trim_reversals` cuts where a stroke doubles back (its
+:func:`merge` joins ends within a pen width (and draws on from T junctions), :func:`drop_short`,
+:func:`drop_remnants` and :func:`drop_weak` leave strokes out, :func:`trim_reversals` cuts where a stroke doubles back (its
 distances in :mod:`lines3d.compiled.cleanup`) and :func:`simplify` thins the points (Douglas-Peucker).
 Lengths and tolerances are in image pixels.
 """
@@ -13,7 +13,9 @@ import numpy as np
 
 from .compiled import cleanup as _compiled
 from .errors import OptionError
+from . import grid2d
 from .pixel_strokes import MERGED_KIND, Strokes, _densify, _gather, _tolerance
+from .strokes import PEN_WIDTH
 
 #: A stroke is cut where another one ends on its middle (:func:`merge`) only this far (px) from its own
 #: ends: nearer, the cut would leave a stub.
@@ -202,13 +204,58 @@ def _split_at_junctions(S: Strokes, tol, layer):
     return out, np.asarray(groups, np.int64).reshape(-1), np.asarray(new_layer, np.int64)
 
 
-# --- drop short or weak strokes ------------------------------------------------------------------------
+# --- drop short, remnant or weak strokes ------------------------------------------------------------------------
 
 
 def drop_short(S: Strokes, min_length=3.0) -> Strokes:
     """The strokes at least ``min_length`` px long."""
     m = _tolerance(min_length, "min_length", allow_none=False)
     return S.select(S.lengths() >= m) if m > 0 and len(S) else S
+
+
+#: Strokes shorter than this (px) are looked at by :func:`drop_remnants`: 10 px is under 4 mm on the
+#: default page, a tick beside a line rather than a line of its own.
+REMNANT_LENGTH = 10.0
+
+
+def drop_remnants(S: Strokes, tolerance=2 * PEN_WIDTH, max_length=REMNANT_LENGTH) -> Strokes:
+    """Drop what adds no line of its own to a drawing: the strokes shorter than ``max_length`` px that
+    lie wholly within ``tolerance`` px of longer strokes (any kind, same visibility), and the loops
+    whose extent is below ``tolerance`` (a dot). At the default, two pen widths, such a remnant only
+    thickens the line beside it: removing it moves no drawn point more than ``tolerance``. What is
+    left of a contour beside the outline after dedupe, and the strands at a cusp, are such remnants.
+    Returns the new Strokes."""
+    tol = _tolerance(tolerance, "remnant_tolerance", allow_none=False)
+    if tol == 0 or len(S) == 0:
+        return S
+    lengths = S.lengths()
+    counts = S.counts
+    short = (lengths < float(max_length)) & (counts > 0)
+    if not short.any():
+        return S
+    drop = np.zeros(len(S), bool)
+    loops = short & S.closed
+    if loops.any():
+        ext = np.array([np.ptp(S.points[a:b], axis=0).max() for a, b in
+                        zip(S.offsets[:-1][loops], S.offsets[1:][loops])])
+        drop[np.flatnonzero(loops)[ext < tol]] = True
+    D = _densify(S, tol / 4)
+    sid = D.stroke_ids()
+    # a stroke is covered only by better-ranked ones: longer, then earlier
+    rank = np.empty(len(S), np.int64)
+    rank[np.lexsort((np.arange(len(S)), -lengths))] = np.arange(len(S))
+    q = np.flatnonzero(short[sid] & ~drop[sid])
+    if len(q):
+        g = grid2d.build(D.points, min_cell=tol)
+        # the densified stroke itself has about 8 samples within tol of each of its points
+        _, near = grid2d.knn(g, D.points[q], 32, tol)
+        j = np.maximum(near, 0)
+        mine = sid[q][:, None]
+        by = (near >= 0) & (sid[j] != mine) & (rank[sid[j]] < rank[mine]) & (S.hidden[sid[j]] == S.hidden[mine])
+        covered = np.ones(len(S), bool)
+        np.logical_and.at(covered, sid[q], by.any(axis=1))
+        drop |= short & covered & np.isin(np.arange(len(S)), sid[q])
+    return S.select(~drop) if drop.any() else S
 
 
 def drop_weak(S: Strokes, min_strength) -> Strokes:

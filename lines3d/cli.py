@@ -143,6 +143,10 @@ def build_parser():
     s.add_argument("--reversal-tolerance", type=float, default=1.0,
                    help="where a stroke doubles back on itself (contours at cusps), cut the part within this of "
                         "the rest (0: off)")
+    s.add_argument("--remnant-tolerance", type=float, default=2 * PEN_WIDTH,
+                   help="drop a stroke shorter than 10 px that lies wholly within this of longer strokes, and "
+                        "loops smaller than it: they only thicken the line beside them (default: two pen "
+                        "widths; 0: off)")
     s.add_argument("--no-order", action="store_true",
                    help="keep the extraction order instead of ordering strokes to cut pen-up travel")
     d.add_argument("--no-progress", action="store_true", help="no progress bar (it shows only on a terminal)")
@@ -218,7 +222,8 @@ def _output_options(args):
     args.style_obj = get_style(args.style)
     args.page_obj = None if args.page.strip().lower() == "image" else \
         get_page(args.page, args.orientation, args.margin, args.fit)
-    for name in ("dedupe_tolerance", "doubles_tolerance", "merge_tolerance", "simplify", "reversal_tolerance"):
+    for name in ("dedupe_tolerance", "doubles_tolerance", "merge_tolerance", "simplify", "reversal_tolerance",
+                 "remnant_tolerance"):
         _tolerance(getattr(args, name), "--" + name.replace("_", "-"), allow_none=False)
     if not 0 < args.png_scale <= 16:
         raise OptionError(f"--png-scale must be in (0, 16], got {args.png_scale!r}")
@@ -230,6 +235,7 @@ def _process_options(args) -> dict:
             "merge_tolerance": args.merge_tolerance,
             "merge_kinds": bool(args.merge_kinds), "min_length": args.min_length,
             "simplify_tolerance": args.simplify or None, "reversal_tolerance": args.reversal_tolerance or None,
+            "remnant_tolerance": args.remnant_tolerance or None,
             "order_strokes": not args.no_order}
 
 

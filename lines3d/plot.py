@@ -25,7 +25,9 @@ Interface
     3. :func:`drop_short` (``min_length=3.0`` px, as :func:`lines3d.extract`).
     4. :func:`trim_reversals` (``reversal_tolerance=1.0`` px): where a stroke doubles back (contours at
        cusps), the part drawn twice is cut; then :func:`simplify` (``simplify_tolerance=0.1`` px,
-       Douglas-Peucker; points flagged ``keep`` stay).
+       Douglas-Peucker; points flagged ``keep`` stay). Before simplifying, :func:`drop_remnants`
+       (``remnant_tolerance`` = two pen widths, 2.26 px): a stroke under ``REMNANT_LENGTH`` (10 px) lying
+       wholly that near longer strokes, or a loop smaller than it (a dot), adds no line and goes.
     5. :func:`order` (``order_strokes=True``, ``origin=(0, 0)``): layer by layer, greedy nearest neighbour
        with stroke reversal and the best start point of loops, then 2-opt, to cut pen-up travel.
 
@@ -50,8 +52,8 @@ import numpy as np
 
 # the steps' names, from the modules that hold them (the underscored ones for lines3d.cli, lines3d.style
 # and the tests)
-from .cleanup import (FOLD, JUNCTION_ANGLE, JUNCTION_MARGIN, drop_short, drop_weak, merge, simplify,
-                      trim_reversals)
+from .cleanup import (FOLD, JUNCTION_ANGLE, JUNCTION_MARGIN, REMNANT_LENGTH, drop_remnants, drop_short, drop_weak,
+                      merge, simplify, trim_reversals)
 from .doubles import (DOUBLES_KINDS, LOOSE, PRIORITY, SELF_GAP, _first_alongside,  # noqa: F401
                       dedupe, drop_doubles)
 from .errors import OptionError
@@ -60,10 +62,10 @@ from .pixel_strokes import (MERGED_KIND, WORLD, Strokes, _densify, _runs, _toler
                             arc_length, layer_keys)
 from .strokes import PEN_WIDTH
 
-__all__ = ["Strokes", "process", "dedupe", "drop_doubles", "merge", "drop_short", "drop_weak", "trim_reversals",
+__all__ = ["Strokes", "process", "dedupe", "drop_doubles", "merge", "drop_short", "drop_remnants", "drop_weak", "trim_reversals",
            "simplify", "order", "stats", "pen_up_travel", "drawn_length", "arc_length", "layer_keys", "PRIORITY",
            "DOUBLES_KINDS", "MERGED_KIND", "JUNCTION_MARGIN", "JUNCTION_ANGLE", "FOLD", "SHORT", "SELF_GAP", "LOOSE",
-           "WORLD", "PEN_WIDTH"]
+           "WORLD", "PEN_WIDTH", "REMNANT_LENGTH"]
 
 #: Strokes shorter than this (px) count as "short" in :func:`stats`.
 SHORT = 2.0
@@ -95,8 +97,8 @@ def stats(S: Strokes, origin=None) -> dict:
 
 
 def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolerance=PEN_WIDTH, merge_kinds=False,
-            min_length=3.0, doubles_tolerance=1.0, simplify_tolerance=0.1, reversal_tolerance=1.0, order_strokes=True,
-            origin=(0.0, 0.0)):
+            min_length=3.0, doubles_tolerance=1.0, simplify_tolerance=0.1, reversal_tolerance=1.0,
+            remnant_tolerance=2 * PEN_WIDTH, order_strokes=True, origin=(0.0, 0.0)):
     """Plotter-ready strokes: dedupe -> merge -> drop_short -> simplify -> order.
 
     Parameters (px unless said)
@@ -109,6 +111,8 @@ def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolera
     min_length : float or None
     simplify_tolerance : float or None
     reversal_tolerance : float or None, see :func:`trim_reversals` (before simplification)
+    remnant_tolerance : float or None, see :func:`drop_remnants` (after the last merge; default two pen
+        widths)
     order_strokes : bool, run :func:`order` (from ``origin``, the pen's home; None: anywhere)
 
     Returns
@@ -122,7 +126,8 @@ def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolera
                                              ("merge_tolerance", merge_tolerance), ("min_length", min_length),
                                              ("doubles_tolerance", doubles_tolerance),
                                              ("simplify_tolerance", simplify_tolerance),
-                                             ("reversal_tolerance", reversal_tolerance))}
+                                             ("reversal_tolerance", reversal_tolerance),
+                                             ("remnant_tolerance", remnant_tolerance))}
     report = {"before": stats(S), "dedupe": {}, "seconds": {}}
 
     def timed(name, fn, *args):
@@ -148,6 +153,8 @@ def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolera
             S = timed("reversals", trim_reversals, S, opts["reversal_tolerance"])
         if opts["min_length"]:
             S = drop_short(S, opts["min_length"])
+    if opts["remnant_tolerance"]:
+        S = timed("remnants", drop_remnants, S, opts["remnant_tolerance"])
     if opts["simplify_tolerance"] is not None:
         S = timed("simplify", simplify, S, opts["simplify_tolerance"])
     if order_strokes:

@@ -112,7 +112,7 @@ def lines3d_command(document, mesh, lines, eye, target, up, direction, fov, orth
         proc = dict(merge_kinds=merge_kinds)
         if raw:
             proc.update(dedupe_tolerance=None, doubles_tolerance=None, merge_tolerance=None, simplify_tolerance=None,
-                        reversal_tolerance=None, order_strokes=False)
+                        reversal_tolerance=None, remnant_tolerance=None, order_strokes=False)
         layers = document_layers(drawing, hidden=True if hidden else None, style=style, **proc)
     except Lines3dError as exc:
         raise click.ClickException(str(exc)) from None
