@@ -5,7 +5,7 @@ on first use: each named global is replaced, in place, by its numba dispatcher (
 later processes load the machine code from disk, see :func:`_load_without_refresh`;
 ``error_model="numpy"``, so ``x / 0`` gives inf or nan, never ZeroDivisionError). Calls between
 kernels go through the module globals, which keeps them cacheable. ``import lines3d`` therefore never
-imports numba. Modules with their own kernel registry (lines3d.curvature) use :func:`jit` directly.
+imports numba.
 
 Kernels that use ``prange`` read it from their module's globals: define ``prange = range`` at module
 level (plain Python) and list the kernel under ``parallel``; ``prange`` is rebound to numba's. A

@@ -15,13 +15,14 @@ conventions of GEOMETRY.md:
 
 The curvature tensor comes from libigl's quadric fit. The derivative tensor, the
 smoothing and the hole filling are ours. Their per-face and per-vertex arithmetic runs
-in numba kernels (compiled on first use and cached; numpy took ~2 s per call at 1M
-faces): the module itself imports neither numba nor igl.
+in compiled kernels (:mod:`lines3d.compiled.curvature`; numpy took ~2 s per call at 1M
+faces): the module itself does not import igl.
 """
 import threading
 
 import numpy as np
 
+from .compiled import curvature as _compiled
 from .errors import MeshError, OptionError
 
 __all__ = [
@@ -85,9 +86,8 @@ def corner_areas(V, F):
     0.866...
     """
     V, F = _check_mesh(V, F)
-    _compile()
     out = np.empty(F.shape)
-    _corner_areas_kernel(V, F, out)
+    _compiled.corner_areas(V, F, out)
     return out
 
 
@@ -99,9 +99,8 @@ def face_cross(V, F):
     V : (n, 3) float
     F : (m, 3) int, validated (indices are not checked here)
     """
-    _compile()
     out = np.empty((len(F), 3))
-    _face_cross_kernel(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64), out)
+    _compiled.face_cross(np.ascontiguousarray(V, dtype=np.float64), np.ascontiguousarray(F, dtype=np.int64), out)
     return out
 
 
@@ -141,9 +140,10 @@ def principal_curvature(V, F, N):
         from . import libigl_fit
 
         d1, d2, pv1, pv2, bad = libigl_fit.principal_curvature(U, G)
+        d1, d2, pv1, pv2 = (np.ascontiguousarray(a, dtype=np.float64) for a in (d1, d2, pv1, pv2))
         k = len(U)
         Tk, ok = np.empty((k, 6)), np.empty(k, bool)
-        _libigl_tensors(d1, d2, pv1, pv2, M, winding, degenerate, Tk, ok)
+        _compiled.libigl_tensors(d1, d2, pv1, pv2, M, winding, degenerate.view(np.uint8), Tk, ok.view(np.uint8))
         ok[np.asarray(bad, dtype=np.int64)] = False
         T[idx], valid[idx] = Tk, ok
     if not valid.all():
@@ -213,19 +213,18 @@ def _libigl_input(V, F, N, with_winding=False):
     """:func:`libigl_input` of checked arrays; ``with_winding`` also returns libigl's (unnormalized)
     vertex normals (k, 3) and whether each vertex is on a flat face (k,), from the same pass."""
     n, m = len(V), len(F)
-    _compile()
     if not m:
         empty = (np.empty((0, 3)), np.empty((0, 3), np.int64), np.empty((0, 3)), np.empty(0, np.int64), 1.0)
         return empty + (np.empty((0, 3)), np.empty(0, bool)) if with_winding else empty
     used, box = np.zeros(n, bool), np.empty((2, 3))
-    all_used = _used_box(V, F, used, box)
+    all_used = _compiled.used_box(V, F, used.view(np.uint8), box)
     lo, hi = box
     big = float(np.abs(hi - lo).max())  # the norm of (hi - lo) / big cannot overflow
     size = big * float(np.linalg.norm((hi - lo) / big)) if big > 0 else 1.0
     U, M = np.empty_like(V), np.empty_like(N)
-    _turned(V, N, 0.5 * lo + 0.5 * hi, 1.0 / size, _TURN, U, M)
+    _compiled.turned(V, N, 0.5 * lo + 0.5 * hi, 1.0 / size, _TURN, U, M)
     G, area_vec, area2, flat = np.empty_like(F), np.empty((m, 3)), np.empty(m), np.empty(m, bool)
-    h = _libigl_faces(U, F, M, G, area_vec, area2, flat) / (3 * m)  # mean edge length
+    h = _compiled.libigl_faces(U, F, M, G, area_vec, area2, flat.view(np.uint8)) / (3 * m)  # mean edge length
     good = area2 > 2 * LIBIGL_SLIVER_AREA * h * h
     while True:
         winding, fold, degenerate = _fold_vertices(G, area_vec, area2, flat, good, n)
@@ -255,16 +254,17 @@ def _fold_vertices(G, area_vec, area2, flat, good, n):
     degrees of its centre's normal and the sum cannot vanish.
     """
     winding, total, degenerate = np.zeros((n, 3)), np.zeros(n), np.zeros(n, bool)
-    _fan_sums(G, area_vec, area2, flat, good, winding, total, degenerate)
+    good8 = np.ascontiguousarray(good).view(np.uint8)
+    _compiled.fan_sums(G, area_vec, area2, flat.view(np.uint8), good8, winding, total, degenerate.view(np.uint8))
     nrm, fold = np.empty((n, 3)), np.empty(n, bool)
-    _fan_normals(winding, total, LIBIGL_FOLD, nrm, fold)
+    _compiled.fan_normals(winding, total, LIBIGL_FOLD, nrm, fold.view(np.uint8))
     if fold.any():
         return winding, fold, degenerate
     near = np.zeros(n, bool)
-    if _sharp_turns(G, good, nrm, np.cos(np.radians(40.0)), near):
+    if _compiled.sharp_turns(G, good8, nrm, np.cos(np.radians(40.0)), near.view(np.uint8)):
         rows = np.flatnonzero(near)
         count, S = np.zeros(len(rows), np.int64), np.zeros(len(rows))
-        _ring2_sums(G, good, rows, nrm, count, S)
+        _compiled.ring2_sums(G, good8, rows, nrm, count, S)
         fold[rows[(count >= 6) & (S <= LIBIGL_FOLD * count)]] = True
     return winding, fold, degenerate
 
@@ -300,16 +300,15 @@ def curvature_derivative(V, F, N, k1, k2, e1, e2, corner_areas=None):
         ``[C111, C112, C122, C222]`` in each vertex's ``(e1, e2)`` frame, units 1/L^2.
     """
     V, F, N = _check_mesh(V, F, N)
-    _compile()
     if corner_areas is None:
         ca = np.empty(F.shape)
-        _corner_areas_kernel(V, F, ca)
+        _compiled.corner_areas(V, F, ca)
     else:
         ca = np.ascontiguousarray(corner_areas, dtype=np.float64)
     k1, k2 = (np.ascontiguousarray(k, dtype=np.float64) for k in (k1, k2))
     e1, e2 = (np.ascontiguousarray(e, dtype=np.float64) for e in (e1, e2))
     C = np.zeros((len(V), 4))
-    _derivative_kernel(V, F, N, k1, k2, e1, e2, ca, C)
+    _compiled.derivative(V, F, N, k1, k2, e1, e2, ca, C)
     return C
 
 
@@ -391,19 +390,18 @@ def _diffusion(V, F, sigma, corner_areas=None):
     the corner areas they are weighted by (``corner_areas``, or computed): ``((ptr, nbr, w, lam,
     steps), corner areas (m, 3))`` (one-ring CSR, float32 weights and per-vertex step sizes, the step
     count), the plan None when no vertex has a neighbour."""
-    _compile()
     n = len(V)
     if corner_areas is None:
         ca = np.empty(F.shape)
-        _corner_areas_kernel(V, F, ca)
+        _compiled.corner_areas(V, F, ca)
     else:
         ca = np.ascontiguousarray(corner_areas, dtype=np.float64)
     area = np.zeros(n)
-    _vertex_areas(F, ca, area)
-    ptr, nbr = _adjacency(F, n)
+    _compiled.vertex_areas(F, ca, area)
+    ptr, nbr = _compiled.adjacency(F, n)
     w = np.empty(len(nbr))
     step_var = np.empty(n)
-    _ring_weights(ptr, nbr, V, area, w, step_var)
+    _compiled.ring_weights(ptr, nbr, V, area, w, step_var)
     target = 2.0 * sigma**2
     positive = step_var[step_var > 0]
     if not len(positive):
@@ -438,7 +436,7 @@ def smooth_normals(V, F, N, sigma):
     if plan is None:
         return np.array(N, dtype=np.float64)
     ptr, nbr, w, lam, steps = plan
-    X = _diffuse(ptr, nbr, w, lam, np.ascontiguousarray(N, dtype=np.float32), steps).astype(np.float64)
+    X = _compiled.diffuse(ptr, nbr, w, lam, np.array(N, dtype=np.float32), steps).astype(np.float64)
     norm = np.linalg.norm(X, axis=1)
     ok = norm > 1e-6
     X[ok] /= norm[ok, None]
@@ -449,15 +447,15 @@ def smooth_normals(V, F, N, sigma):
 def _diffuse_tensors(ptr, nbr, w, lam, steps, N, k1, k2, e1, e2, C):
     n = len(N)
     X = np.empty((n, 19), np.float32)  # ambient II (6), C (10), normal (3)
-    _to_ambient(*(np.ascontiguousarray(a, dtype=np.float64) for a in (k1, k2, e1, e2, C)), X)
+    _compiled.to_ambient(*(np.ascontiguousarray(a, dtype=np.float64) for a in (k1, k2, e1, e2, C)), X)
     X[:, 16:] = N
-    X = _diffuse(ptr, nbr, w, lam, X, steps)
+    X = _compiled.diffuse(ptr, nbr, w, lam, X, steps)
     # Averaging tensors from tilted tangent planes and projecting shrinks them, to second
     # order by tau = 1 - E[sin^2 theta] / 2 = n . mean(n) for II and tau^1.5 for C (one
     # factor sqrt(tau) per slot): undo it (sphere: -6 % -> 0 at sigma = 2 h, h k = 0.1)
     k1, k2, e1, e2 = _principal_frame(X, N)
     C, tau = np.empty((n, 4)), np.empty(n)
-    _from_ambient(X, N, e1, e2, C, tau)
+    _compiled.from_ambient(X, N, e1, e2, C, tau)
     k1 /= tau
     k2 /= tau
     return k1, k2, e1, e2, C
@@ -509,13 +507,13 @@ def bounding_sphere(V, directions=32, iterations=2000):
     dirs = np.stack([np.sqrt(1 - z * z) * np.cos(phi), np.sqrt(1 - z * z) * np.sin(phi), z], 1)
     if not len(V):
         return np.zeros(3), 0.0
-    _compile()
     extremes = np.empty(2 * directions, np.int64)
-    _extreme_points(np.ascontiguousarray(V), dirs, extremes)  # one pass, no (directions, n) matrix
+    V = np.ascontiguousarray(V)
+    _compiled.extreme_points(V, dirs, extremes)  # one pass, no (directions, n) matrix
     P = V[np.unique(extremes)]
     c = P.mean(0)
-    _badoiu_clarkson(P, c, iterations)
-    return c, float(np.sqrt(_farthest(np.ascontiguousarray(V), c)))
+    _compiled.badoiu_clarkson(P, c, int(iterations))
+    return c, float(np.sqrt(_compiled.farthest(V, c)))
 
 
 def dir_curvature(k1, k2, e1, e2, x):
@@ -587,9 +585,8 @@ def _check_mesh(V, F, N=None):
     N = np.asarray(N, dtype=np.float64)
     if N.shape != V.shape:
         raise MeshError(f"normals must be (n, 3) like the vertices {V.shape}, got {N.shape}")
-    _compile()
-    unit = np.empty_like(N)
-    _unit_normals(np.ascontiguousarray(N), unit)  # zero or non-finite rows: +z
+    unit = np.empty(N.shape)
+    _compiled.unit_normals(np.ascontiguousarray(N), unit)  # zero or non-finite rows: +z
     return V, F, unit
 
 
@@ -597,7 +594,7 @@ def _principal_frame(T, N):
     """Magnitude-ordered (k1, k2, e1, e2) of the ambient tensors ``T[:, :6]`` in N's planes."""
     n = len(N)
     k1, k2, e1, e2 = np.empty(n), np.empty(n), np.empty((n, 3)), np.empty((n, 3))
-    _frame_kernel(T, N, k1, k2, e1, e2)
+    _compiled.frame(np.ascontiguousarray(T), N, k1, k2, e1, e2)
     return k1, k2, e1, e2
 
 
@@ -622,614 +619,3 @@ def _fill_from_neighbours(F, T, valid):
         for q in range(T.shape[1]):
             T[new, q] = np.bincount(i, T[j, q], n)[new] / count[new]
         valid |= new
-
-
-# --------------------------------------------------------------------------------------
-# numba kernels: plain Python until _compile() jits them in place (module import stays
-# light). Vectors are 3-tuples; symmetric tensors are stored as 6 ambient components
-# (xx, yy, zz, xy, xz, yz) and fully symmetric 3-tensors as 10 (see _SYM3).
-
-prange = range  # rebound to numba.prange by _compile()
-_KERNELS = []  # (name, parallel), in definition order
-_CHUNKS = 4  # fixed work split of the parallel scatter in _derivative_kernel
-_COMPILED = False
-_COMPILE_LOCK = threading.Lock()
-
-_SYM3 = np.array([(a, b, c) for a in range(3) for b in range(a, 3) for c in range(b, 3)])
-_SYM3_COUNT = np.array([len({(a, b, c), (a, c, b), (b, a, c), (b, c, a), (c, a, b), (c, b, a)}) for a, b, c in _SYM3])
-"""Number of distinct index permutations of each ``_SYM3`` component (1, 3 or 6)."""
-
-
-def _kernel(parallel=False):
-    def register(fn):
-        _KERNELS.append((fn.__name__, parallel))
-        return fn
-
-    return register
-
-
-def _compile():
-    """Replace the kernels by numba dispatchers (each compiles, or loads its cache, on first call)."""
-    global _COMPILED, prange
-    with _COMPILE_LOCK:
-        if not _COMPILED:
-            from . import _jit
-
-            prange = _jit._numba().prange
-            for name, parallel in _KERNELS:
-                globals()[name] = _jit.jit(globals()[name], parallel=parallel)
-            _COMPILED = True
-
-
-@_kernel()
-def _row(A, i):
-    return (A[i, 0], A[i, 1], A[i, 2])
-
-
-@_kernel()
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-@_kernel()
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-@_kernel()
-def _axpy(s, a, b):
-    """``s a + b``."""
-    return (s * a[0] + b[0], s * a[1] + b[1], s * a[2] + b[2])
-
-
-@_kernel()
-def _unit(a):
-    r = np.sqrt(_dot(a, a))
-    if r > 0 and np.isfinite(r):
-        return (a[0] / r, a[1] / r, a[2] / r)
-    return (0.0, 0.0, 0.0)
-
-
-@_kernel()
-def _basis(N, i):
-    """Unit normal (+z if unusable) and a deterministic tangent basis ``t1, t2 = n x t1``."""
-    n = _unit(_row(N, i))
-    if _dot(n, n) < 0.25:
-        n = (0.0, 0.0, 1.0)
-    ref = (1.0, 0.0, 0.0) if abs(n[0]) < 0.6 else (0.0, 1.0, 0.0)
-    t1 = _unit(_axpy(-_dot(ref, n), n, ref))
-    return n, t1, _cross(n, t1)
-
-
-@_kernel()
-def _unit_normals(N, out):
-    for i in prange(N.shape[0]):
-        n, _, _ = _basis(N, i)
-        out[i, 0], out[i, 1], out[i, 2] = n
-
-
-@_kernel()
-def _quad(T, i, x, y):
-    """``x^T T_i y`` for the 6-component symmetric tensor in ``T[i, :6]``."""
-    return (
-        T[i, 0] * x[0] * y[0]
-        + T[i, 1] * x[1] * y[1]
-        + T[i, 2] * x[2] * y[2]
-        + T[i, 3] * (x[0] * y[1] + x[1] * y[0])
-        + T[i, 4] * (x[0] * y[2] + x[2] * y[0])
-        + T[i, 5] * (x[1] * y[2] + x[2] * y[1])
-    )
-
-
-@_kernel()
-def _cubic(c0, c1, c2, c3, p1, p2, q1, q2, r1, r2):
-    """Trilinear form of the 2-D fully symmetric tensor (c111, c112, c122, c222)."""
-    return (
-        c0 * p1 * q1 * r1
-        + c1 * (p1 * q1 * r2 + p1 * q2 * r1 + p2 * q1 * r1)
-        + c2 * (p1 * q2 * r2 + p2 * q1 * r2 + p2 * q2 * r1)
-        + c3 * p2 * q2 * r2
-    )
-
-
-@_kernel()
-def _corner_area(E0, E1, E2):
-    """Mixed Voronoi areas of the corners opposite edges ``E_k = p[k+2] - p[k+1]``."""
-    l0, l1, l2 = _dot(E0, E0), _dot(E1, E1), _dot(E2, E2)
-    n = _cross(E2, E0)
-    dbl = np.sqrt(_dot(n, n))  # twice the area
-    if not dbl > 1e-12 * max(l0, l1, l2):
-        return 0.0, 0.0, 0.0
-    c0, c1, c2 = -_dot(E2, E1), -_dot(E0, E2), -_dot(E1, E0)  # (p[k+1]-p[k]).(p[k+2]-p[k])
-    if c0 < 0 or c1 < 0 or c2 < 0:
-        q = 0.125 * dbl
-        return (2 * q if c0 < 0 else q), (2 * q if c1 < 0 else q), (2 * q if c2 < 0 else q)
-    a0, a1, a2 = l0 * c0 / dbl, l1 * c1 / dbl, l2 * c2 / dbl  # l_k^2 cot(angle k)
-    return (a1 + a2) / 8, (a2 + a0) / 8, (a0 + a1) / 8
-
-
-@_kernel()
-def _corner_areas_kernel(V, F, out):
-    for f in prange(F.shape[0]):
-        p0, p1, p2 = _row(V, F[f, 0]), _row(V, F[f, 1]), _row(V, F[f, 2])
-        out[f, 0], out[f, 1], out[f, 2] = _corner_area(_axpy(-1, p1, p2), _axpy(-1, p2, p0), _axpy(-1, p0, p1))
-
-
-@_kernel()
-def _extreme_points(V, dirs, out):
-    """Indices of the first vertex of largest (out[:k]) and smallest (out[k:]) projection on each of
-    the k unit ``dirs``."""
-    k = dirs.shape[0]
-    hi, lo = np.full(k, -np.inf), np.full(k, np.inf)
-    out[:] = 0
-    for i in range(V.shape[0]):
-        for d in range(k):
-            t = V[i, 0] * dirs[d, 0] + V[i, 1] * dirs[d, 1] + V[i, 2] * dirs[d, 2]
-            if t > hi[d]:
-                hi[d], out[d] = t, i
-            if t < lo[d]:
-                lo[d], out[k + d] = t, i
-
-
-@_kernel()
-def _badoiu_clarkson(P, c, iterations):
-    """Move ``c`` (in place) a 1 / (k + 1) step toward the farthest point of P, k = 1 .. iterations."""
-    for k in range(1, iterations + 1):
-        best, far = -1.0, 0
-        for i in range(P.shape[0]):
-            d = (P[i, 0] - c[0]) ** 2 + (P[i, 1] - c[1]) ** 2 + (P[i, 2] - c[2]) ** 2
-            if d > best:
-                best, far = d, i
-        for q in range(3):
-            c[q] = c[q] + (P[far, q] - c[q]) / (k + 1)
-
-
-@_kernel()
-def _farthest(V, c):
-    """Largest squared distance from ``c`` to a row of V."""
-    best = 0.0
-    for i in range(V.shape[0]):
-        d = (V[i, 0] - c[0]) ** 2 + (V[i, 1] - c[1]) ** 2 + (V[i, 2] - c[2]) ** 2
-        best = max(best, d)
-    return best
-
-
-@_kernel(parallel=True)
-def _face_cross_kernel(V, F, out):
-    for f in prange(F.shape[0]):
-        p0, p1, p2 = _row(V, F[f, 0]), _row(V, F[f, 1]), _row(V, F[f, 2])
-        out[f, 0], out[f, 1], out[f, 2] = _cross(_axpy(-1, p0, p1), _axpy(-1, p0, p2))
-
-
-@_kernel()
-def _used_box(V, F, used, box):
-    """Mark the vertices faces use; their bounding box (min row, max row) into box; all used?"""
-    for f in range(F.shape[0]):
-        for k in range(3):
-            used[F[f, k]] = True
-    box[0, :] = np.inf
-    box[1, :] = -np.inf
-    count = 0
-    for i in range(V.shape[0]):
-        if used[i]:
-            count += 1
-            for c in range(3):
-                box[0, c] = min(box[0, c], V[i, c])
-                box[1, c] = max(box[1, c], V[i, c])
-    return count == V.shape[0]
-
-
-@_kernel(parallel=True)
-def _turned(V, N, centre, scale, R, U, M):
-    """``U = (V - centre) scale R^T`` and ``M = N R^T``."""
-    for i in prange(V.shape[0]):
-        for r in range(3):
-            U[i, r] = ((V[i, 0] - centre[0]) * R[r, 0] + (V[i, 1] - centre[1]) * R[r, 1]
-                       + (V[i, 2] - centre[2]) * R[r, 2]) * scale
-            M[i, r] = N[i, 0] * R[r, 0] + N[i, 1] * R[r, 1] + N[i, 2] * R[r, 2]
-
-
-@_kernel(parallel=True)
-def _libigl_faces(U, F, M, G, A, area2, flat):
-    """Per face: wound to agree with the corners' normals M (G), its area vector A (twice the
-    area along the normal of G's winding), |A|, flat (|A| <= 1e-12 times the longest squared
-    edge: libigl's local frame fails there); returns the sum of the edge lengths."""
-    total = 0.0
-    for f in prange(F.shape[0]):
-        a, b, c = F[f, 0], F[f, 1], F[f, 2]
-        p0, p1, p2 = _row(U, a), _row(U, b), _row(U, c)
-        E0, E1, E2 = _axpy(-1, p1, p2), _axpy(-1, p2, p0), _axpy(-1, p0, p1)
-        fn = _cross(E2, E0)
-        m = _axpy(1.0, _row(M, a), _axpy(1.0, _row(M, b), _row(M, c)))
-        s = 1.0
-        if _dot(fn, m) < 0:
-            s = -1.0
-            b, c = c, b
-        G[f, 0], G[f, 1], G[f, 2] = a, b, c
-        A[f, 0], A[f, 1], A[f, 2] = s * fn[0], s * fn[1], s * fn[2]
-        area2[f] = np.sqrt(_dot(fn, fn))
-        l0, l1, l2 = _dot(E0, E0), _dot(E1, E1), _dot(E2, E2)
-        flat[f] = not _dot(fn, fn) > 1e-24 * max(l0, l1, l2) ** 2
-        total += np.sqrt(l0) + np.sqrt(l1) + np.sqrt(l2)
-    return total
-
-
-@_kernel()
-def _fan_sums(G, A, area2, flat, good, acc, total, degenerate):
-    for f in range(G.shape[0]):
-        if good[f]:
-            for k in range(3):
-                v = G[f, k]
-                acc[v, 0] += A[f, 0]
-                acc[v, 1] += A[f, 1]
-                acc[v, 2] += A[f, 2]
-                total[v] += area2[f]
-                degenerate[v] |= flat[f]
-
-
-@_kernel(parallel=True)
-def _fan_normals(acc, total, limit, nrm, fold):
-    """Unit vertex normals of the area sums ``acc``; fold where they cancel below ``limit``."""
-    for i in prange(acc.shape[0]):
-        r = np.sqrt(_dot(_row(acc, i), _row(acc, i)))
-        fold[i] = total[i] > 0 and r <= limit * total[i]
-        s = 1.0 / r if r > 0 else 0.0
-        nrm[i, 0], nrm[i, 1], nrm[i, 2] = acc[i, 0] * s, acc[i, 1] * s, acc[i, 2] * s
-
-
-@_kernel()
-def _sharp_turns(G, good, nrm, limit, near):
-    """Mark (in ``near``) the ends of edges whose normals differ by more than arccos(limit) and
-    their neighbours; returns whether there are any."""
-    at = np.zeros(near.shape[0], np.bool_)
-    found = False
-    for f in range(G.shape[0]):
-        if good[f]:
-            for k in range(3):
-                a, b = G[f, k], G[f, (k + 1) % 3]
-                if _dot(_row(nrm, a), _row(nrm, b)) < limit:
-                    at[a] = at[b] = True
-                    found = True
-    if found:
-        for f in range(G.shape[0]):
-            if good[f]:
-                hit = at[G[f, 0]] or at[G[f, 1]] or at[G[f, 2]]
-                if hit:
-                    near[G[f, 0]] = near[G[f, 1]] = near[G[f, 2]] = True
-    return found
-
-
-@_kernel()
-def _ring2_sums(G, good, rows, nrm, count, S):
-    """Size and |sum of nrm| of the 2-ring (the vertices within two edges of faces ``G[good]``,
-    itself included) of each of a few ``rows``: faces are listed per vertex only for the rows
-    and their neighbours."""
-    n, m = nrm.shape[0], G.shape[0]
-    level = np.zeros(n, np.int8)  # 2: a row, 1: a neighbour of a row
-    for r in range(len(rows)):
-        level[rows[r]] = 2
-    for f in range(m):
-        if good[f] and (level[G[f, 0]] == 2 or level[G[f, 1]] == 2 or level[G[f, 2]] == 2):
-            for k in range(3):
-                level[G[f, k]] = max(level[G[f, k]], 1)
-    ptr = np.zeros(n + 1, np.int64)
-    for f in range(m):
-        if good[f]:
-            for k in range(3):
-                if level[G[f, k]] > 0:
-                    ptr[G[f, k] + 1] += 1
-    _running_sum(ptr)
-    fill = ptr[:-1].copy()
-    faces = np.empty(ptr[-1], np.int64)
-    for f in range(m):
-        if good[f]:
-            for k in range(3):
-                v = G[f, k]
-                if level[v] > 0:
-                    faces[fill[v]] = f
-                    fill[v] += 1
-    stamp = np.full(n, -1, np.int64)
-    for r in range(len(rows)):
-        i = rows[r]
-        sx = sy = sz = 0.0
-        c = 0
-        for t in range(ptr[i], ptr[i + 1]):
-            for q in range(3):
-                j = G[faces[t], q]  # the 1-ring (and i itself)
-                for u in range(ptr[j], ptr[j + 1]):
-                    for w in range(3):
-                        k = G[faces[u], w]  # the 2-ring
-                        if stamp[k] != r:
-                            stamp[k] = r
-                            sx, sy, sz, c = sx + nrm[k, 0], sy + nrm[k, 1], sz + nrm[k, 2], c + 1
-        count[r] = c
-        S[r] = np.sqrt(sx * sx + sy * sy + sz * sz)
-
-
-@_kernel()
-def _libigl_tensors(d1, d2, pv1, pv2, N, winding, degenerate, T, valid):
-    """libigl's (PD1, PD2, PV1, PV2) -> ambient tensors in N's tangent planes, signed by N.
-
-    Invalid: non-finite, a nonzero curvature without direction, or all zeros at a vertex
-    of a degenerate face (libigl's local frame fails there; elsewhere zeros mean flat).
-    """
-    for i in prange(N.shape[0]):
-        n, _, _ = _basis(N, i)
-        sign = -1.0 if _dot(_row(winding, i), n) < 0 else 1.0
-        a, b = _row(d1, i), _row(d2, i)
-        nl = _cross(a, b)  # libigl's normal, up to sign
-        if _dot(nl, n) < 0:
-            nl = (-nl[0], -nl[1], -nl[2])
-        if _dot(nl, nl) < 0.25:
-            nl = n
-        # minimal rotation nl -> n of vectors tangent to nl: x - (n.x) / (1 + nl.n) (nl + n)
-        s = 1.0 / max(1.0 + _dot(nl, n), 1e-12)
-        nsum = _axpy(1.0, nl, n)
-        a, b = _axpy(-_dot(n, a) * s, nsum, a), _axpy(-_dot(n, b) * s, nsum, b)
-        ka, kb = sign * pv1[i], sign * pv2[i]
-        T[i, 0] = ka * a[0] * a[0] + kb * b[0] * b[0]
-        T[i, 1] = ka * a[1] * a[1] + kb * b[1] * b[1]
-        T[i, 2] = ka * a[2] * a[2] + kb * b[2] * b[2]
-        T[i, 3] = ka * a[0] * a[1] + kb * b[0] * b[1]
-        T[i, 4] = ka * a[0] * a[2] + kb * b[0] * b[2]
-        T[i, 5] = ka * a[1] * a[2] + kb * b[1] * b[2]
-        ok = (_dot(a, a) > 0.25 or ka == 0) and (_dot(b, b) > 0.25 or kb == 0)
-        if degenerate[i] and ka == 0 and kb == 0:
-            ok = False
-        for q in range(6):
-            ok = ok and np.isfinite(T[i, q])
-        valid[i] = ok
-
-
-@_kernel(parallel=True)
-def _frame_kernel(T, N, k1, k2, e1, e2):
-    """Diagonalize ``T[i, :6]`` in the tangent plane of ``N[i]``, magnitude order."""
-    for i in prange(N.shape[0]):
-        n, t1, t2 = _basis(N, i)
-        a, b, c = _quad(T, i, t1, t1), _quad(T, i, t1, t2), _quad(T, i, t2, t2)
-        mean = 0.5 * (a + c)
-        radius = np.sqrt(0.25 * (a - c) ** 2 + b * b)
-        k = mean + radius if mean >= 0 else mean - radius
-        k1[i], k2[i] = k, 2 * mean - k
-        # eigenvector of k: (k - c, b) or (b, k - a), whichever is better conditioned
-        x, y = k - c, b
-        if b * b + (k - a) ** 2 > x * x + y * y:
-            x, y = b, k - a
-        r = np.sqrt(x * x + y * y)
-        cs, sn = (x / r, y / r) if r > 0 else (1.0, 0.0)
-        for q in range(3):
-            e1[i, q] = cs * t1[q] + sn * t2[q]
-            e2[i, q] = cs * t2[q] - sn * t1[q]  # n x e1
-
-
-@_kernel()
-def _face_coords(N, e1, j, nf, u, w):
-    """Vertex j's e1 rotated into the face plane (minimal rotation N_j -> nf), as (alpha, beta)
-    on the face axes (u, w), and N_j . nf."""
-    n, d = _row(N, j), _row(e1, j)
-    c = _dot(n, nf)
-    s = _dot(d, nf) / max(1.0 + c, 1e-12)
-    alpha, beta = _dot(d, u) - _dot(n, u) * s, _dot(d, w) - _dot(n, w) * s
-    r = np.sqrt(alpha * alpha + beta * beta)
-    if r > 0:
-        return alpha / r, beta / r, c
-    return 1.0, 0.0, c
-
-
-@_kernel()
-def _face_II(k1, k2, a, b):
-    """II = k1 e1 e1^T + k2 e2 e2^T on the face axes, for e1 = (a, b), e2 = (-b, a)."""
-    return k1 * a * a + k2 * b * b, (k1 - k2) * a * b, k1 * b * b + k2 * a * a
-
-
-@_kernel(parallel=True)
-def _derivative_kernel(V, F, N, k1, k2, e1, e2, ca, C):
-    """Fit C per face in the face frame; average it, corner-area weighted, in vertex frames.
-
-    Faces are split into a fixed number of chunks, each accumulating into its own
-    buffer, so the summation order (and the result) does not depend on the thread count.
-    """
-    n, m = C.shape[0], F.shape[0]
-    acc = np.zeros((_CHUNKS, n, 5))  # weighted [C111, C112, C122, C222], total weight
-    for c in prange(_CHUNKS):
-        for f in range(c * m // _CHUNKS, (c + 1) * m // _CHUNKS):
-            _derivative_face(V, F, N, k1, k2, e1, e2, ca, f, acc[c])
-    for j in prange(n):
-        for q in range(5):
-            for c in range(1, _CHUNKS):
-                acc[0, j, q] += acc[c, j, q]
-        for q in range(4):
-            C[j, q] = acc[0, j, q] / acc[0, j, 4] if acc[0, j, 4] > 0 else 0.0
-
-
-@_kernel()
-def _derivative_face(V, F, N, k1, k2, e1, e2, ca, f, acc):
-    """Fit C on face f; add it, weighted, in its vertices' frames to acc (n, 5)."""
-    j0, j1, j2 = F[f, 0], F[f, 1], F[f, 2]
-    p0, p1, p2 = _row(V, j0), _row(V, j1), _row(V, j2)
-    E0, E1, E2 = _axpy(-1, p1, p2), _axpy(-1, p2, p0), _axpy(-1, p0, p1)
-    nf = _cross(E2, E0)
-    nsum = _axpy(1.0, _row(N, j0), _axpy(1.0, _row(N, j1), _row(N, j2)))
-    if _dot(nf, nsum) < 0:
-        nf = (-nf[0], -nf[1], -nf[2])
-    nf, u = _unit(nf), _unit(E2)
-    wv = _cross(nf, u)
-    if ca[f, 0] + ca[f, 1] + ca[f, 2] <= 0 or _dot(nf, nf) < 0.25 or _dot(u, u) < 0.25:
-        return  # degenerate face: no weight
-    a0, b0, c0 = _face_coords(N, e1, j0, nf, u, wv)
-    a1, b1, c1 = _face_coords(N, e1, j1, nf, u, wv)
-    a2, b2, c2 = _face_coords(N, e1, j2, nf, u, wv)
-    uu0, uv0, vv0 = _face_II(k1[j0], k2[j0], a0, b0)
-    uu1, uv1, vv1 = _face_II(k1[j1], k2[j1], a1, b1)
-    uu2, uv2, vv2 = _face_II(k1[j2], k2[j2], a2, b2)
-    # least squares dII11 = a du + b dv, dII12 = b du + c dv, dII22 = c du + d dv over
-    # the edges E_k (corner k+1 to corner k+2), the dII12 rows weighted by sqrt(2): the
-    # residual is then a Frobenius norm and the fit independent of the face axes
-    Sxx = Syy = Sxy = r0 = r1 = r2 = r3 = 0.0
-    for k in range(3):
-        if k == 0:
-            E, dUU, dUV, dVV = E0, uu2 - uu1, uv2 - uv1, vv2 - vv1
-        elif k == 1:
-            E, dUU, dUV, dVV = E1, uu0 - uu2, uv0 - uv2, vv0 - vv2
-        else:
-            E, dUU, dUV, dVV = E2, uu1 - uu0, uv1 - uv0, vv1 - vv0
-        x, y = _dot(E, u), _dot(E, wv)
-        Sxx += x * x
-        Syy += y * y
-        Sxy += x * y
-        r0 += x * dUU
-        r1 += y * dUU + 2 * x * dUV
-        r2 += 2 * y * dUV + x * dVV
-        r3 += y * dVV
-    # normal equations, tridiagonal: diagonal (Sxx, Syy + 2 Sxx, 2 Syy + Sxx, Syy),
-    # off-diagonal (Sxy, 2 Sxy, Sxy); Thomas algorithm
-    g0, h0 = Sxy / Sxx, r0 / Sxx
-    m1 = Syy + 2 * Sxx - Sxy * g0
-    g1, h1 = 2 * Sxy / m1, (r1 - Sxy * h0) / m1
-    m2 = 2 * Syy + Sxx - 2 * Sxy * g1
-    g2, h2 = Sxy / m2, (r2 - 2 * Sxy * h1) / m2
-    cD = (r3 - Sxy * h2) / (Syy - Sxy * g2)
-    cC = h2 - g2 * cD
-    cB = h1 - g1 * cC
-    cA = h0 - g0 * cB
-    if not (np.isfinite(cA) and np.isfinite(cB) and np.isfinite(cC) and np.isfinite(cD)):
-        return
-    # rotate into each vertex frame, e1 = (a, b), e2 = hand (-b, a), and accumulate
-    for k in range(3):
-        if k == 0:
-            j, a, b, c = j0, a0, b0, c0
-        elif k == 1:
-            j, a, b, c = j1, a1, b1, c1
-        else:
-            j, a, b, c = j2, a2, b2, c2
-        if c <= 0:
-            continue  # vertex normal faces away from the face
-        hand = -1.0 if _dot(_cross(_row(N, j), _row(e1, j)), _row(e2, j)) < 0 else 1.0
-        p, q, wt = -hand * b, hand * a, ca[f, k]
-        acc[j, 0] += wt * _cubic(cA, cB, cC, cD, a, b, a, b, a, b)
-        acc[j, 1] += wt * _cubic(cA, cB, cC, cD, a, b, a, b, p, q)
-        acc[j, 2] += wt * _cubic(cA, cB, cC, cD, a, b, p, q, p, q)
-        acc[j, 3] += wt * _cubic(cA, cB, cC, cD, p, q, p, q, p, q)
-        acc[j, 4] += wt
-
-
-@_kernel()
-def _vertex_areas(F, ca, area):
-    for f in range(F.shape[0]):
-        for k in range(3):
-            area[F[f, k]] += ca[f, k]
-
-
-@_kernel()
-def _running_sum(a):
-    """a[i] += a[i - 1] in order, in place: np.cumsum without numba.np.arraymath, whose import (when
-    a cached kernel that uses it loads) imports scipy.linalg, 0.2 s of a cold run."""
-    for i in range(1, a.shape[0]):
-        a[i] += a[i - 1]
-
-
-@_kernel()
-def _adjacency(F, n):
-    """One-ring neighbours of each vertex (no self, no duplicates) as CSR ``(ptr, nbr)``."""
-    m = F.shape[0]
-    count = np.zeros(n + 1, np.int64)
-    for f in range(m):
-        for k in range(3):
-            count[F[f, k] + 1] += 2
-    slot = count.copy()
-    _running_sum(slot)
-    cand = np.empty(6 * m, np.int32)  # the two other corners of each incident face, by vertex
-    fill = slot[:-1].copy()
-    for f in range(m):
-        for k in range(3):
-            v = F[f, k]
-            cand[fill[v]], cand[fill[v] + 1] = F[f, (k + 1) % 3], F[f, (k + 2) % 3]
-            fill[v] += 2
-    for v in prange(n):  # drop duplicates (and v itself), compacting each slot in place
-        end = slot[v]
-        for t in range(slot[v], slot[v + 1]):
-            u = cand[t]
-            seen = u == v
-            for s in range(slot[v], end):
-                seen = seen or cand[s] == u
-            if not seen:
-                cand[end] = u
-                end += 1
-        count[v + 1] = end - slot[v]
-    ptr = count.copy()
-    _running_sum(ptr)
-    nbr = np.empty(ptr[-1], np.int32)
-    for v in prange(n):  # element loops, not slice assignment: its shape check would add seconds to the
-        for t in range(ptr[v + 1] - ptr[v]):  # first-ever compile (the error message's string formatting)
-            nbr[ptr[v] + t] = cand[slot[v] + t]
-    return ptr, nbr
-
-
-@_kernel()
-def _ring_weights(ptr, nbr, V, area, w, step_var):
-    """Area weights ``w_ij = A_j / sum A`` per row and each row's variance ``sum w |dp|^2``."""
-    for i in prange(len(ptr) - 1):
-        total = 0.0
-        for t in range(ptr[i], ptr[i + 1]):
-            total += area[nbr[t]]
-        var = 0.0
-        for t in range(ptr[i], ptr[i + 1]):
-            j = nbr[t]
-            w[t] = area[j] / total if total > 0 else 0.0
-            d = _axpy(-1.0, _row(V, i), _row(V, j))
-            var += w[t] * _dot(d, d)
-        step_var[i] = var
-
-
-@_kernel()
-def _to_ambient(k1, k2, e1, e2, C, X):
-    """II -> X[:, :6], C -> X[:, 6:16] as ambient tensors."""
-    for i in prange(len(k1)):
-        a, b = _row(e1, i), _row(e2, i)
-        X[i, 0] = k1[i] * a[0] * a[0] + k2[i] * b[0] * b[0]
-        X[i, 1] = k1[i] * a[1] * a[1] + k2[i] * b[1] * b[1]
-        X[i, 2] = k1[i] * a[2] * a[2] + k2[i] * b[2] * b[2]
-        X[i, 3] = k1[i] * a[0] * a[1] + k2[i] * b[0] * b[1]
-        X[i, 4] = k1[i] * a[0] * a[2] + k2[i] * b[0] * b[2]
-        X[i, 5] = k1[i] * a[1] * a[2] + k2[i] * b[1] * b[2]
-        for t in range(10):
-            x, y, z = _SYM3[t, 0], _SYM3[t, 1], _SYM3[t, 2]
-            X[i, 6 + t] = _cubic(C[i, 0], C[i, 1], C[i, 2], C[i, 3], a[x], b[x], a[y], b[y], a[z], b[z])
-
-
-@_kernel(parallel=True)
-def _from_ambient(X, N, e1, e2, C, tau):
-    """[C(e1,e1,e1), C(e1,e1,e2), C(e1,e2,e2), C(e2,e2,e2)] of the ambient X[:, 6:16],
-    divided by tau^1.5, with the shrinkage tau = n . X[:, 16:19] (see smooth_curvature)."""
-    for i in prange(X.shape[0]):
-        t = N[i, 0] * X[i, 16] + N[i, 1] * X[i, 17] + N[i, 2] * X[i, 18]
-        tau[i] = min(max(t, 0.5), 1.0)
-        c0 = c1 = c2 = c3 = 0.0
-        for t in range(10):  # sum over the distinct permutations of (x, y, z)
-            x, y, z = _SYM3[t, 0], _SYM3[t, 1], _SYM3[t, 2]
-            v = X[i, 6 + t] * _SYM3_COUNT[t]
-            f1, g1, h1 = e1[i, x], e1[i, y], e1[i, z]
-            f2, g2, h2 = e2[i, x], e2[i, y], e2[i, z]
-            c0 += v * f1 * g1 * h1
-            c1 += v * (f1 * g1 * h2 + f1 * g2 * h1 + f2 * g1 * h1) / 3
-            c2 += v * (f1 * g2 * h2 + f2 * g1 * h2 + f2 * g2 * h1) / 3
-            c3 += v * f2 * g2 * h2
-        s = tau[i] ** -1.5
-        C[i, 0], C[i, 1], C[i, 2], C[i, 3] = c0 * s, c1 * s, c2 * s, c3 * s
-
-
-@_kernel(parallel=True)
-def _diffuse(ptr, nbr, w, lam, X, steps):
-    """``steps`` Jacobi steps ``x_i <- (1 - lam_i) x_i + lam_i sum_j w_ij x_j`` (overwrites X)."""
-    Y = X
-    Z = np.empty_like(X)
-    for _ in range(steps):
-        for i in prange(X.shape[0]):
-            for q in range(X.shape[1]):
-                Z[i, q] = (1 - lam[i]) * Y[i, q]
-            for t in range(ptr[i], ptr[i + 1]):
-                a = lam[i] * w[t]
-                for q in range(X.shape[1]):
-                    Z[i, q] += a * Y[nbr[t], q]
-        Y, Z = Z, Y
-    return Y

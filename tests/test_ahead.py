@@ -62,10 +62,10 @@ def test_the_jobs_cover_the_readme_drawing_every_kind_and_a_scan_like_mesh(tmp_p
 _NESTED = r"""
 import json
 from lines3d import _ahead
-key = next(k for k in _ahead.read_jobs() if k.startswith("lines3d.curvature:_face_cross_kernel\t"))
+key = next(k for k in _ahead.read_jobs() if k.startswith("lines3d.meshkernels:_edge_sort\t"))
 dispatcher, args = _ahead.parse_job(key)
 with _ahead.recording() as jobs:
-    dispatcher.compile(args)  # compiles _row, _axpy and _cross inside it: the cache is empty
+    dispatcher.compile(args)  # compiles _merge_sort_by inside it: the cache is empty
 print(json.dumps({"key": key, "jobs": jobs, "misses": sum(dispatcher._cache_misses.values())}))
 """
 
