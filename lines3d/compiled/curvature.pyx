@@ -1,6 +1,7 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
-"""Kernels of lines3d.curvature: the per-face and per-vertex arithmetic of the curvature tensors,
-their derivative and their diffusion.
+"""Kernels of lines3d.curvature and its parts (lines3d.curvature_tensors, lines3d.curvature_smoothing,
+lines3d.feature_size): the per-face and per-vertex arithmetic of the curvature tensors, their
+derivative and their diffusion.
 
 Vectors are 3-component structs (``V3``); symmetric tensors are stored as 6 ambient components (xx,
 yy, zz, xy, xz, yz) and fully symmetric 3-tensors as 10 (the components x <= y <= z in order). Every
