@@ -9,7 +9,8 @@ and so the same results, bit for bit, as the whole mesh (tests/test_libigl_fit.p
 in this process, the others in forked children that write their rows into shared memory.
 
 Forking is used only on Linux, for meshes of at least ``MIN_VERTICES`` vertices, and with as many
-parts as numba may use threads (``NUMBA_NUM_THREADS``; 1 gives the single-process fit). A child that
+parts as the compiled kernels may use threads (:func:`lines3d.compiled.threads.max_threads`, i.e.
+``OMP_NUM_THREADS``; 1 gives the single-process fit). A child that
 fails, dies or does not answer in time is replaced by fitting its slab here, so the result never
 depends on the children.
 
@@ -54,13 +55,9 @@ def default_parts(n_vertices):
     """How many processes to fit a mesh of ``n_vertices`` with (1: a single call)."""
     if n_vertices < MIN_VERTICES or not hasattr(os, "fork") or not sys.platform.startswith("linux"):
         return 1
-    try:
-        import numba
+    from .compiled import threads
 
-        threads = int(numba.config.NUMBA_NUM_THREADS)
-    except Exception:  # pragma: no cover - numba is a dependency
-        threads = os.cpu_count() or 1
-    return max(1, min(threads, len(os.sched_getaffinity(0)), MAX_PARTS))
+    return max(1, min(int(threads.max_threads()), len(os.sched_getaffinity(0)), MAX_PARTS))
 
 
 def principal_curvature(U, G, parts=None):

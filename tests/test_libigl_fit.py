@@ -1,5 +1,6 @@
 """libigl's fit in slabs on forked processes (lines3d.libigl_fit) against the single call, bit for bit."""
 import os
+import subprocess
 import sys
 import time
 
@@ -107,13 +108,22 @@ def test_hung_child_is_killed(fit_input, monkeypatch):
 
 
 def test_default_parts(monkeypatch):
-    import numba
+    from lines3d.compiled import threads
 
     assert libigl_fit.default_parts(libigl_fit.MIN_VERTICES - 1) == 1
-    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 1)
+    monkeypatch.setattr(threads, "max_threads", lambda: 1)
     assert libigl_fit.default_parts(10 ** 6) == 1  # one thread asked for: one process
-    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 64)
+    monkeypatch.setattr(threads, "max_threads", lambda: 64)
     assert 1 <= libigl_fit.default_parts(10 ** 6) <= min(libigl_fit.MAX_PARTS, len(os.sched_getaffinity(0)))
+
+
+def test_default_parts_follow_omp_num_threads():
+    """OMP_NUM_THREADS=1 (one thread for the compiled kernels) gives the single-process fit."""
+    code = "from lines3d import libigl_fit; print(libigl_fit.default_parts(10 ** 6))"
+    env = dict(os.environ, OMP_NUM_THREADS="1",
+               PYTHONPATH=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert out.stdout.strip() == "1"
 
 
 def test_mesh_curvature_uses_the_slabs(monkeypatch):
