@@ -610,7 +610,7 @@ class Bench:
               "(numba cache load) is reported on its own. The ratio is of the medians; 'from the minima' uses "
               "each side's fastest run (noise only adds time). 'ours total' includes smooth_surface (normals, "
               "adjacency, crease split), the libigl call, the derivative tensor, smoothing and feature size. "
-              "lines3d runs libigl's fit in NUMBA_NUM_THREADS slabs in forked processes (lines3d.libigl_fit) "
+              "lines3d runs libigl's fit in OMP_NUM_THREADS slabs in forked processes (lines3d.libigl_fit) "
               "against the single call alone, so with 2 threads 'on top' can be negative; --threads 1 gives "
               "the one-process figure.")
         for name, prof, tot in prof_tables:
