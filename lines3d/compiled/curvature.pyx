@@ -328,21 +328,31 @@ cdef inline double _libigl_face(const double* U, const long long[:, ::1] F, cons
     return sqrt(l0) + sqrt(l1) + sqrt(l2)
 
 
+cdef double _libigl_chunk(const double* U, const long long[:, ::1] F, const double* M, long long[:, ::1] G,
+                          double[:, ::1] A, double[::1] area2, unsigned char[::1] flat, Py_ssize_t lo,
+                          Py_ssize_t hi) noexcept nogil:
+    """Faces lo .. hi - 1 of ``libigl_faces``, in order; returns their edge lengths' sum (in a local, which
+    the outputs cannot alias)."""
+    cdef double total = 0.0
+    cdef Py_ssize_t f
+    for f in range(lo, hi):
+        total += _libigl_face(U, F, M, G, A, area2, flat, f)
+    return total
+
+
 def libigl_faces(const double[:, ::1] U, const long long[:, ::1] F, const double[:, ::1] M, long long[:, ::1] G,
                  double[:, ::1] A, double[::1] area2, unsigned char[::1] flat):
     """Per face of F (m, 3): wound to agree with the corners' normals M (G (m, 3)), its area vector A
     (m, 3) (twice the area along the normal of G's winding), |A| (area2 (m,)), flat (m,) (|A| <= 1e-12
     times the longest squared edge: libigl's local frame fails there); returns the sum of the edge
     lengths (summed in SUM_CHUNKS fixed parts)."""
-    cdef Py_ssize_t f, ch, m = F.shape[0]
+    cdef Py_ssize_t ch, m = F.shape[0]
     cdef const double* Up = &U[0, 0]
     cdef const double* Mp = &M[0, 0]
     cdef double part[SUM_CHUNKS]
     cdef double total = 0.0
     for ch in prange(SUM_CHUNKS, nogil=True, schedule="static", num_threads=threads_for(m)):
-        part[ch] = 0.0
-        for f in range(ch * m // SUM_CHUNKS, (ch + 1) * m // SUM_CHUNKS):
-            part[ch] = part[ch] + _libigl_face(Up, F, Mp, G, A, area2, flat, f)
+        part[ch] = _libigl_chunk(Up, F, Mp, G, A, area2, flat, ch * m // SUM_CHUNKS, (ch + 1) * m // SUM_CHUNKS)
     for ch in range(SUM_CHUNKS):
         total += part[ch]
     return total
