@@ -176,10 +176,10 @@ def _slabs(U, parts):
 
 def _sub_mesh(U, G, own):
     """The faces within 3 rings of the ``own`` vertices: (positions, faces, vertex ids), both in order."""
-    from .meshkernels import compiled
+    from .meshkernels import ring_faces
 
     near, keep = own.copy(), np.empty(len(G), bool)
-    compiled()["_ring_faces"](G, near, 3, keep)
+    ring_faces(G, near, 3, keep)
     Gs = G[keep]
     used = np.zeros(len(U), bool)
     used[Gs.reshape(-1)] = True

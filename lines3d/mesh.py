@@ -53,17 +53,17 @@ def _unit(x):
 
 def _mean_edge_length(V, edges):
     """Mean length of the edges (e, 2) of V (n, 3); 0 without edges."""
-    from .meshkernels import compiled
+    from . import meshkernels
 
-    return compiled()["_edge_lengths"](V, edges) / max(len(edges), 1)
+    return meshkernels.edge_lengths(V, edges) / max(len(edges), 1)
 
 
 def _unit_and_norm(x):
-    from .meshkernels import compiled
+    from . import meshkernels
 
     x = np.ascontiguousarray(x, dtype=np.float64)
     unit, norm = np.empty_like(x), np.empty(len(x))
-    compiled()["_unit_rows"](x, unit, norm)
+    meshkernels.unit_rows(x, unit, norm)
     return unit, norm
 
 
@@ -73,10 +73,10 @@ def _split_topology(mesh, faces):
 
     A mesh edge is one smooth edge where its two sides join the same smooth vertices, else two (a
     cut crease): the first side keeps the mesh edge's id, the other gets a new one after them
-    (meshkernels._split_edges). None (compute it afresh) when some edge has more than two faces or a
+    (meshkernels.split_edges). None (compute it afresh) when some edge has more than two faces or a
     face repeats a vertex.
     """
-    from .meshkernels import compiled
+    from . import meshkernels
 
     count, F = mesh.edge_face_count, mesh.faces
     if (count > 2).any() or not _distinct_corners(F).all():
@@ -84,8 +84,8 @@ def _split_topology(mesh, faces):
     e = len(count)
     face_edges, edges, edge_count = np.empty((len(F), 3), np.int64), np.empty((2 * e, 2), np.int64), \
         np.empty(2 * e, np.int64)
-    n = compiled()["_split_edges"](np.ascontiguousarray(faces, dtype=np.int64), mesh.face_edges, mesh.edge_faces,
-                                   count, face_edges, edges, edge_count)
+    n = meshkernels.split_edges(np.ascontiguousarray(faces, dtype=np.int64), mesh.face_edges, mesh.edge_faces,
+                                count, face_edges, edges, edge_count)
     # views of the first rows: the untouched tails of the buffers were never written, so cost no memory
     return edges[:n], face_edges, edge_count[:n]
 
@@ -138,10 +138,10 @@ class SmoothSurface:
         parent[sid] = corner_vertex
         self.parent = _frozen(parent)
         self.vertices = _frozen(mesh.vertices[parent])
-        from .meshkernels import compiled
+        from . import meshkernels
 
         acc = np.empty((ns, 3))
-        compiled()["_corner_sums"](sid, mesh._face_cross, acc)  # face normal * 2 area, summed per smooth vertex
+        meshkernels.corner_sums(sid, mesh._face_cross, acc)  # face normal * 2 area, summed per smooth vertex
         self.normals = _frozen(_unit(acc))
         derived = _split_topology(mesh, self.faces)
         topology = derived if derived is not None else _edge_topology(self.faces)
@@ -194,12 +194,12 @@ def _length_within(value, most, name):
 
 def _component_roots(a, b, k):
     """(k,) the lowest node of the component of each of k nodes linked by the edges (a[i], b[i]): the
-    union-find of repair's orientation (meshkernels._orient_faces), its parity unused."""
-    from .meshkernels import compiled
+    union-find of repair's orientation (meshkernels.orient_faces), its parity unused."""
+    from . import meshkernels
 
     root, flips = np.empty(k, np.int64), np.empty(k, bool)
     a, b = np.ascontiguousarray(a, np.int64), np.ascontiguousarray(b, np.int64)
-    compiled()["_orient_faces"](a, b, np.zeros(len(a), bool), k, root, flips)
+    meshkernels.orient_faces(a, b, np.zeros(len(a), bool), k, root, flips)
     return root
 
 
@@ -368,15 +368,15 @@ def _edge_topology(faces, with_order=False):
     """Unique undirected edges (e, 2), face_edges (m, 3) for corners (k, k+1), faces per edge (e,).
 
     Edges are sorted by (lower, higher) vertex. With ``with_order``, also the half-edges (3m,)
-    sorted by edge (stable), from the same linear-time grouping (meshkernels._edge_sort).
+    sorted by edge (stable), from the same linear-time grouping (meshkernels.edge_sort).
     """
-    from .meshkernels import compiled
+    from . import meshkernels
 
     F = np.ascontiguousarray(faces, dtype=np.int64)
     n = int(F.max()) + 1 if F.size else 1
     order, inverse = np.empty(F.size, np.int64), np.empty(F.size, np.int64)
     edges, count = np.empty((F.size, 2), np.int64), np.empty(F.size, np.int64)
-    ne = compiled()["_edge_sort"](F, n, order, inverse, edges, count)
+    ne = meshkernels.edge_sort(F, n, order, inverse, edges, count)
     # views, not copies: the unwritten tails of the (3m,) buffers were never touched, so they cost no memory
     out = edges[:ne], inverse.reshape(-1, 3), count[:ne]
     return out + (order,) if with_order else out
@@ -529,11 +529,11 @@ class Mesh:
         drawing needs of it is in the smooth-surface and feature-edge entries, and only a new crease angle
         (which recomputes the curvature, seconds) needs it again; at 1M faces it would be 91 MB of the
         cache's 1 GB and 0.1 s of writing, against 0.35 s to recompute."""
-        from .meshkernels import compiled
+        from . import meshkernels
 
         edges, face_edges, count, order = _edge_topology(self.faces, with_order=True)
         edge_faces, consistent = np.empty((len(edges), 2), np.int64), np.empty(len(edges), bool)
-        compiled()["_edge_faces"](self.faces, order, count, edge_faces, consistent)  # one pass, no temporaries
+        meshkernels.edge_faces(self.faces, order, count, edge_faces, consistent)  # one pass, no temporaries
         return _frozen(edges), _frozen(face_edges), _frozen(count), _frozen(edge_faces), _frozen(consistent)
 
     @property
@@ -570,12 +570,12 @@ class Mesh:
         squared mean edge length) has no reliable normal, so its edges get 0 too: a needle
         face along an edge would otherwise draw that edge as a crease.
         """
-        from .meshkernels import compiled
+        from . import meshkernels
 
         consistent = self._topology[4]  # False where the two faces wind the same way: compare -n2
         angles = np.empty(len(self.edges))
-        compiled()["_dihedral"](self.face_normals, self.face_areas, self.edge_faces, consistent,
-                                SLIVER_AREA * self.mean_edge_length ** 2, angles)
+        meshkernels.dihedral(self.face_normals, self.face_areas, self.edge_faces, consistent,
+                             SLIVER_AREA * self.mean_edge_length ** 2, angles)
         return _frozen(angles)
 
     def crease_edges(self, angle):
@@ -611,15 +611,15 @@ class Mesh:
         return bool(self._stored("solid", compute, {"solid": ((1,), 2)})["solid"][0])
 
     def _is_solid(self):
-        from .meshkernels import compiled
+        from . import meshkernels
 
         m = len(self.faces)
         if m == 0 or not ((self.edge_face_count == 2).all() and self._topology[4].all()):
             return False
         label, ncomp = _numbered(_component_roots(self.edge_faces[:, 0], self.edge_faces[:, 1], m))
         volume, scale = np.empty(ncomp), np.empty(ncomp)
-        compiled()["_component_volumes"](self.vertices, np.ascontiguousarray(self.faces, dtype=np.int64), label,
-                                         np.zeros(m, bool), ncomp, volume, scale)
+        meshkernels.component_volumes(self.vertices, np.ascontiguousarray(self.faces, dtype=np.int64), label,
+                                      np.zeros(m, bool), ncomp, volume, scale)
         return bool((volume > 1e-9 * scale).all())
 
     def feature_edges(self, crease_angle):
@@ -716,10 +716,10 @@ class Mesh:
         index = np.int32 if m < 2 ** 31 else np.int64
 
         def compute():
-            from .meshkernels import compiled
+            from . import meshkernels
 
             offsets, faces = np.empty(ns + 1, np.int64), np.empty(3 * m, index)
-            compiled()["_vertex_faces"](s.faces, ns, offsets, faces)
+            meshkernels.vertex_faces(s.faces, ns, offsets, faces)
             return {"offsets": offsets, "faces": faces}
 
         d = self._stored("vertex_faces", compute, {"offsets": ((ns + 1,), 3 * m + 1),
@@ -837,10 +837,10 @@ class RepairReport:
 def _first_equal_rows(R, unordered=False):
     """(k,) int: for each row of R (k, 3) (any 8-byte dtype), the lowest row index with the same bits
     (with ``unordered``, the same three values in any order)."""
-    from .meshkernels import compiled
+    from . import meshkernels
 
     out = np.empty(len(R), np.int64)
-    compiled()["_first_equal_rows"](np.ascontiguousarray(R).view(np.uint64), bool(unordered), out)
+    meshkernels.first_equal_rows(np.ascontiguousarray(R).view(np.uint64), bool(unordered), out)
     return out
 
 
@@ -872,14 +872,13 @@ def _orient(mesh):
 
     The face graph links the two faces of every manifold edge; an edge whose two half-edges
     run the same way has parity 1. A union-find with parity over those links
-    (meshkernels._orient_faces) gives the components and each face's flip relative to its
+    (meshkernels.orient_faces) gives the components and each face's flip relative to its
     component's root. A closed component is then turned so its signed volume is positive; so is
     an open one that encloses its centroid (OPEN_VOLUME_FRACTION); any other open one so that most
     of its faces keep their given winding.
     """
-    from .meshkernels import compiled
+    from . import meshkernels
 
-    k = compiled()
     F, V = mesh.faces, mesh.vertices
     m = len(F)
     f1, f2 = mesh.edge_faces[:, 0], mesh.edge_faces[:, 1]
@@ -887,7 +886,7 @@ def _orient(mesh):
     odd = two & ~mesh._topology[4]  # the two faces wind the same way along the edge
     a, b = f1[two], f2[two]
     root, flips = np.empty(m, np.int64), np.empty(m, bool)
-    k["_orient_faces"](a, b, odd[two], m, root, flips)
+    meshkernels.orient_faces(a, b, odd[two], m, root, flips)
     label, ncomp = _numbered(root)
     # closed components: all their edges have two faces
     count_at = mesh.edge_face_count[mesh.face_edges]  # (m, 3)
@@ -898,7 +897,7 @@ def _orient(mesh):
     # faces enclose the centroid, i.e. when |volume| is a good part of the summed |tetrahedra|
     size = np.bincount(label, minlength=ncomp)
     volume, scale = np.empty(ncomp), np.empty(ncomp)
-    k["_component_volumes"](V, np.ascontiguousarray(F, dtype=np.int64), label, flips, ncomp, volume, scale)
+    meshkernels.component_volumes(V, np.ascontiguousarray(F, dtype=np.int64), label, flips, ncomp, volume, scale)
     flipped = np.bincount(label, flips, minlength=ncomp)
     enclosing = np.where(open_comp, np.abs(volume) > OPEN_VOLUME_FRACTION * scale, np.abs(volume) > 1e-9 * scale)
     turn = np.where(enclosing, volume < 0, 2 * flipped > size)

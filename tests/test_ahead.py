@@ -26,7 +26,7 @@ def test_every_job_names_a_kernel_and_its_argument_types():
         assert len(args) == len(inspect.signature(dispatcher.py_func).parameters), key
         assert _ahead.job_key(dispatcher.py_func, args) == key  # reads back as the same types
     with pytest.raises(KeyError):
-        _ahead.parse_job("lines3d.meshkernels:_no_such_kernel\t(int64,)")
+        _ahead.parse_job("lines3d.kernels:_no_such_kernel\t(int64,)")
 
 
 _RECORD = r"""
@@ -135,10 +135,21 @@ print(json.dumps({"compiled_here": compiled_here, "helper_done": done, "folder_l
 """
 
 
+#: Three small serial kernels that compile in a fraction of a second each, the quickest first: the
+#: helper (which starts with the last) must still be compiling its job when this process needs it.
+_SMALL = ("lines3d.kernels:_lengths", "lines3d.kernels:_fill_short_runs", "lines3d.kernels:_walk")
+
+
+def _small_jobs():
+    """The first job of each _SMALL kernel in kernel_jobs.txt, in _SMALL's order."""
+    first = {}
+    for k in _ahead.read_jobs():
+        first.setdefault(k.split("\t")[0], k)
+    return [first[name] for name in _SMALL]
+
+
 def _protocol(tmp_path, mode):
-    jobs = [k for k in _ahead.read_jobs() if k.split("\t")[0] in (
-        "lines3d.meshkernels:_edge_lengths", "lines3d.meshkernels:_unit_rows", "lines3d.meshkernels:_dihedral")]
-    assert len(jobs) >= 3
+    jobs = _small_jobs()
     jobs_file = tmp_path / "jobs.txt"
     jobs_file.write_text("\n".join(jobs) + "\n")
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}  # empty: every job compiles
@@ -211,7 +222,7 @@ os._exit(0)  # killed, in effect: no stop(), no atexit
 def test_a_helper_whose_parent_died_removes_the_claims_folder_and_ends(tmp_path):
     import time
 
-    jobs = [k for k in _ahead.read_jobs() if k.startswith("lines3d.meshkernels:")][:3]
+    jobs = _small_jobs()
     jobs_file = tmp_path / "jobs.txt"
     jobs_file.write_text("\n".join(jobs) + "\n")
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
@@ -264,8 +275,7 @@ print(json.dumps({"while_held": while_held, "loaded": [tuple(a) in d.overloads f
 
 
 def test_preload_loads_the_cached_jobs_compiles_none_and_waits_for_the_fork_lock(tmp_path):
-    jobs = [k for k in _ahead.read_jobs() if k.split("\t")[0] in (
-        "lines3d.meshkernels:_edge_lengths", "lines3d.meshkernels:_unit_rows", "lines3d.meshkernels:_dihedral")]
+    jobs = _small_jobs()
     jobs_file = tmp_path / "jobs.txt"
     jobs_file.write_text("\n".join(jobs) + "\n")
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba"), "LINES3D_COMPILE_AHEAD": "0"}

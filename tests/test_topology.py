@@ -1,4 +1,4 @@
-"""The linear-time edge grouping (meshkernels._edge_sort) against a plain argsort of the edge keys."""
+"""The linear-time edge grouping (meshkernels.edge_sort) against a plain argsort of the edge keys."""
 import numpy as np
 import pytest
 
@@ -121,7 +121,7 @@ def _first_by_unique(rows):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_weld_and_repeated_faces_equal_np_unique(seed):
-    """The hashed one-pass duplicate finders (meshkernels._first_equal_rows) against np.unique: welding
+    """The hashed one-pass duplicate finders (meshkernels.first_equal_rows) against np.unique: welding
     maps each referenced vertex to the first referenced one at its bits (-0.0 welds with 0.0, NaN rows
     with equal bits weld); a face is a repeat when an earlier face has the same corners in any order."""
     from lines3d.mesh import _repeated_faces, _weld_map
