@@ -27,14 +27,15 @@ Conventions
   wound, outward) with every vertex beyond the near plane, so that the eye is outside it and a front face
   is nearest on every ray. ``DepthBuffer.culled`` says whether it did.
 
-numba is imported on first use, so ``import lines3d.visibility`` stays light; the kernels are compiled
-with ``cache=True`` and load from the on-disk cache in later processes.
+The loops are in :mod:`lines3d.compiled.visibility` (compiled at install); the rasterizer, the reach and
+the visibility test run on OpenMP threads, with results that do not depend on their number.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .camera import Camera
+from .compiled import visibility as _compiled
 from .errors import CameraError, Lines3dError, MeshError, OptionError
 
 __all__ = ["DepthBuffer", "depth_buffer", "NEAR_FRACTION", "UNIT_PIXELS"]
@@ -44,240 +45,9 @@ NEAR_FRACTION = 1e-6
 #: One polygon-offset "unit", in pixel footprints at the pixel's depth (``units=1`` is 1/1000 pixel).
 UNIT_PIXELS = 1e-3
 
-# The kernels below are plain Python until _kernels() replaces each module global by its numba
-# compilation (lines3d._jit). Calls between them resolve through these globals, which keeps them
-# cacheable (nested closures would get a new cache key in every process).
-_KERNEL_NAMES = ("_project", "_to_view", "_canonical", "_triangle", "_rasterize_range", "_rasterize", "_visible", "_reach")
-_INLINE = ("_project", "_to_view", "_canonical", "_triangle")
-_PARALLEL = ("_rasterize", "_visible", "_reach")
-_ALWAYS_PARALLEL = ("_rasterize", "_reach")  # their work includes the whole image
 #: The faces are rasterized in this many chunks, in parallel, each into its own buffer, merged in
 #: chunk order: the result does not depend on the number of threads.
-CHUNKS = 2
-prange = range  # numba's prange once compiled
-
-
-def _kernels():
-    """Compile (or load from the disk cache) the numba kernels on first use."""
-    from ._jit import compile_kernels
-
-    g = compile_kernels(globals(), _KERNEL_NAMES, parallel=_PARALLEL, inline=_INLINE,
-                        always_parallel=_ALWAYS_PARALLEL)
-    return g["_rasterize"], g["_visible"]
-
-
-def _project(x, y, z, perspective, focal, cx, cy):
-    s = focal / z if perspective else focal
-    return cx + s * x, cy - s * y
-
-
-def _to_view(points, v, eye, rot):
-    """View coordinates (x, y, z) of points[v]."""
-    px, py, pz = points[v, 0] - eye[0], points[v, 1] - eye[1], points[v, 2] - eye[2]
-    return (rot[0, 0] * px + rot[0, 1] * py + rot[0, 2] * pz, rot[1, 0] * px + rot[1, 1] * py + rot[1, 2] * pz,
-            rot[2, 0] * px + rot[2, 1] * py + rot[2, 2] * pz)
-
-
-def _canonical(ax, ay, bx, by):
-    # Order an edge's endpoints so that both triangles sharing it evaluate bitwise-opposite values.
-    if ax < bx or (ax == bx and ay <= by):
-        return ax, ay, bx, by, 1.0
-    return bx, by, ax, ay, -1.0
-
-
-def _triangle(x0, y0, a0, x1, y1, a1, x2, y2, a2, key, grad, cull):
-    """Draw one screen triangle with per-vertex key ``a`` (1/z or -z; larger is nearer) into ``key``.
-
-    Where it wins a pixel it writes ``grad[i, j] = |grad a|`` (per pixel). With ``cull``, a back
-    face (positive signed area: clockwise on screen, x right and y down) is not drawn.
-    """
-    height, width = key.shape
-    area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
-    if cull and area > 0.0:
-        return
-    # pixel centres j + 0.5 inside the bounding box, clamped to the image (in float: no int overflow)
-    jlo = max(np.ceil(min(x0, x1, x2) - 0.5), 0.0)
-    jhi = min(np.floor(max(x0, x1, x2) - 0.5), width - 1.0)
-    if not jlo <= jhi:
-        return
-    ilo = max(np.ceil(min(y0, y1, y2) - 0.5), 0.0)
-    ihi = min(np.floor(max(y0, y1, y2) - 0.5), height - 1.0)
-    if not ilo <= ihi:
-        return
-    if not (abs(area) > 0.0 and abs(area) < np.inf):
-        return  # zero-area, NaN or overflowing triangle
-    orient = 1.0 if area > 0.0 else -1.0
-    e0 = _canonical(x1, y1, x2, y2)  # the edge opposite vertex 0
-    e1 = _canonical(x2, y2, x0, y0)
-    e2 = _canonical(x0, y0, x1, y1)
-    s0, s1, s2 = orient * e0[4], orient * e1[4], orient * e2[4]
-    g = -1.0  # computed on the first pixel won
-    for i in range(int(ilo), int(ihi) + 1):
-        py = i + 0.5
-        for j in range(int(jlo), int(jhi) + 1):
-            px = j + 0.5
-            w0 = s0 * ((e0[2] - e0[0]) * (py - e0[1]) - (e0[3] - e0[1]) * (px - e0[0]))
-            if w0 < 0.0:
-                continue
-            w1 = s1 * ((e1[2] - e1[0]) * (py - e1[1]) - (e1[3] - e1[1]) * (px - e1[0]))
-            if w1 < 0.0:
-                continue
-            w2 = s2 * ((e2[2] - e2[0]) * (py - e2[1]) - (e2[3] - e2[1]) * (px - e2[0]))
-            if w2 < 0.0:
-                continue
-            total = w0 + w1 + w2
-            num = w0 * a0 + w1 * a1 + w2 * a2  # key = num / total, tested without dividing
-            if not (total > 0.0 and num > key[i, j] * total):
-                continue
-            if g < 0.0:
-                gx = ((a1 - a0) * (y2 - y0) - (a2 - a0) * (y1 - y0)) / area
-                gy = ((a2 - a0) * (x1 - x0) - (a1 - a0) * (x2 - x0)) / area
-                g = np.sqrt(gx * gx + gy * gy)
-            key[i, j] = num / total
-            grad[i, j] = g
-
-
-def _rasterize_range(vs, points, eye, rot, faces, t0, t1, near, perspective, focal, cx, cy, key, grad, cull):
-    """Draw faces[t0:t1] into the max-buffer key (1/z or -z) and its slope buffer grad; with ``cull``,
-    the front faces only (see :func:`_triangle`).
-
-    vs : (n, 4) screen x, screen y, key, 1 if usable as is (finite and z >= near); points : (n, 3),
-    whose view coordinates the near-plane clip recomputes.
-    """
-    poly = np.empty((4, 3))
-    for t in range(t0, t1):
-        a, b, c = faces[t, 0], faces[t, 1], faces[t, 2]
-        inside = vs[a, 3] + vs[b, 3] + vs[c, 3]  # NaN if a vertex is not finite
-        if inside == 3.0:
-            _triangle(vs[a, 0], vs[a, 1], vs[a, 2], vs[b, 0], vs[b, 1], vs[b, 2], vs[c, 0], vs[c, 1], vs[c, 2],
-                      key, grad, cull)
-            continue
-        if not (inside > 0.0) or a == b or b == c or c == a:
-            continue  # wholly behind the near plane, not finite, or degenerate
-        # Sutherland-Hodgman against z >= near; a crossing edge is cut with its endpoints in
-        # vertex-index order so the two faces sharing it get the very same cut point.
-        m = 0
-        idx = (a, b, c)
-        for k in range(3):
-            p, q = idx[k], idx[(k + 1) % 3]
-            pin, qin = vs[p, 3] == 1.0, vs[q, 3] == 1.0
-            if pin:
-                poly[m, 0], poly[m, 1], poly[m, 2] = vs[p, 0], vs[p, 1], vs[p, 2]
-                m += 1
-            if pin != qin:
-                u, w = (p, q) if p < q else (q, p)
-                ux, uy, uz = _to_view(points, u, eye, rot)
-                wx, wy, wz = _to_view(points, w, eye, rot)
-                s = (near - uz) / (wz - uz)
-                x = ux + s * (wx - ux)
-                y = uy + s * (wy - uy)
-                poly[m, 0], poly[m, 1] = _project(x, y, near, perspective, focal, cx, cy)
-                poly[m, 2] = 1.0 / near if perspective else -near
-                m += 1
-        for k in range(1, m - 1):
-            _triangle(poly[0, 0], poly[0, 1], poly[0, 2], poly[k, 0], poly[k, 1], poly[k, 2],
-                      poly[k + 1, 0], poly[k + 1, 1], poly[k + 1, 2], key, grad, False)
-
-
-def _rasterize(points, faces, eye, rot, near_fraction, perspective, focal, cx, cy, solid, depth, slope, vs, keys,
-               grads):
-    """Rasterize faces (m, 3) over world points (n, 3) into depth and slope (both (h, w)).
-
-    Every pixel of ``depth`` and ``slope`` is written (they may come uninitialized).
-    ``solid``: the mesh is closed and outward (:meth:`lines3d.mesh.Mesh.solid`); back faces are
-    then skipped when every point is finite and beyond the near plane, which puts the eye outside
-    every component, so that the nearest surface on every ray is a front face.
-    vs (n, 4), keys and grads (CHUNKS, h, w) are work arrays (any content).
-    The faces are drawn in CHUNKS parallel chunks, each into its own buffer; the buffers are merged
-    in chunk order, a later chunk winning only where strictly nearer, as one pass would.
-    Returns (the near plane used, whether back faces were skipped).
-    """
-    n = points.shape[0]
-    for v in prange(n):  # view coordinates first, in vs
-        vs[v, 0], vs[v, 1], vs[v, 2] = _to_view(points, v, eye, rot)
-    near, lowest = 0.0, np.inf
-    for v in range(n):
-        z = vs[v, 2]
-        if perspective and z < np.inf:
-            near = max(near, z)
-        lowest = min(lowest, z) if np.isfinite(z) and np.isfinite(vs[v, 0]) and np.isfinite(vs[v, 1]) else -np.inf
-    if perspective:
-        near = near_fraction * near if near > 0.0 else np.inf  # nothing in front: draw nothing
-    cull = solid and lowest >= near and near < np.inf
-    for v in prange(n):  # then screen x, screen y, key, 1 if usable as is (finite and z >= near)
-        x, y, z = vs[v, 0], vs[v, 1], vs[v, 2]
-        vs[v, 0], vs[v, 1] = _project(x, y, z, perspective, focal, cx, cy)
-        vs[v, 2] = 1.0 / z if perspective else -z
-        finite = np.isfinite(x) and np.isfinite(y) and np.isfinite(z)
-        vs[v, 3] = 1.0 if finite and z >= near else (0.0 if finite else np.nan)
-    height, width = depth.shape
-    m = faces.shape[0]
-    for c in prange(CHUNKS):
-        keys[c] = 0.0 if perspective else -np.inf  # the empty key
-        grads[c] = 0.0
-        _rasterize_range(vs, points, eye, rot, faces, c * m // CHUNKS, (c + 1) * m // CHUNKS, near, perspective, focal, cx,
-                         cy, keys[c], grads[c], cull)
-    for i in prange(height):
-        for j in range(width):
-            a, g = keys[0, i, j], grads[0, i, j]
-            for c in range(1, CHUNKS):
-                if keys[c, i, j] > a:
-                    a, g = keys[c, i, j], grads[c, i, j]
-            if perspective:
-                if a > 0.0:
-                    depth[i, j] = 1.0 / a
-                    slope[i, j] = g * depth[i, j] ** 2  # |dz| = z^2 |d(1/z)|
-                else:
-                    depth[i, j] = np.inf
-                    slope[i, j] = 0.0
-            else:
-                depth[i, j] = -a
-                slope[i, j] = g
-    return near, cull
-
-
-def _visible(points, eye, rot, near, perspective, focal, cx, cy, reach, out):
-    """out[k] = sample k's view depth <= reach at its pixel (see DepthBuffer.visible)."""
-    height, width = reach.shape
-    for k in prange(points.shape[0]):
-        x, y, z = _to_view(points, k, eye, rot)
-        if not (np.isfinite(x) and np.isfinite(y) and z >= near and z < np.inf):
-            out[k] = False  # behind the near plane, or not a point
-            continue
-        u, v = _project(x, y, z, perspective, focal, cx, cy)
-        if not (u >= 0.0 and u < width and v >= 0.0 and v < height):
-            out[k] = True  # outside the image: nothing drawn can hide it
-            continue
-        out[k] = z <= reach[int(v), int(u)]
-
-
-def _reach(depth, slope, perspective, slope_factor, unit, radius, rows, out):
-    """out = max over the (2 radius + 1)^2 neighbourhood, clipped to the image, of
-    depth + slope_factor * slope + unit * footprint (+inf at empty pixels), footprint = depth
-    (perspective) or 1 (orthographic). Separable: the row maxima go to ``rows`` (h, w) (a work
-    array), their column maxima to ``out``, whose rows hold the biased depths until then. Every
-    inner loop runs along a row (vectorized)."""
-    height, width = depth.shape
-    for i in prange(height):
-        biased = out[i]  # scratch: the second loop overwrites it from rows only
-        for j in range(width):
-            d = depth[i, j]
-            b = d + slope_factor * slope[i, j] + unit * (d if perspective else 1.0)
-            biased[j] = b if d < np.inf else np.inf
-        for j in range(width):
-            rows[i, j] = biased[j]
-        for o in range(1, min(radius, width - 1) + 1):
-            for j in range(width - o):
-                rows[i, j] = max(rows[i, j], biased[j + o])
-            for j in range(o, width):
-                rows[i, j] = max(rows[i, j], biased[j - o])
-    for i in prange(height):
-        lo, hi = max(i - radius, 0), min(i + radius, height - 1)
-        for j in range(width):
-            out[i, j] = rows[lo, j]
-        for k in range(lo + 1, hi + 1):
-            for j in range(width):
-                out[i, j] = max(out[i, j], rows[k, j])
+CHUNKS = _compiled.CHUNKS
 
 
 def _work(owner, name, shape):
@@ -288,6 +58,11 @@ def _work(owner, name, shape):
     from .workspace import scratch
 
     return scratch(owner, name, shape)
+
+
+def _pose(camera):
+    """(eye (3,), rotation (3, 3)) of ``camera`` as the loops take them: contiguous float64."""
+    return np.ascontiguousarray(camera.eye, dtype=np.float64), np.ascontiguousarray(camera.rotation, dtype=np.float64)
 
 
 def _as_points(points, name="points"):
@@ -416,10 +191,9 @@ class DepthBuffer:
         work = [((len(V), 4), "raster_vs"), ((CHUNKS,) + shape, "raster_keys"),
                 ((CHUNKS,) + shape, "raster_grads")]
         arrays = [_work(owner, name, s) for s, name in work]
-        rasterize, _ = _kernels()
-        near, culled = rasterize(V, F, camera.eye, camera.rotation, NEAR_FRACTION, camera.perspective,
-                                 float(camera.focal), 0.5 * camera.width, 0.5 * camera.height, bool(solid), depth,
-                                 slope, *arrays)
+        near, culled = _compiled.rasterize(V, F, *_pose(camera), NEAR_FRACTION, camera.perspective,
+                                           float(camera.focal), 0.5 * camera.width, 0.5 * camera.height, bool(solid),
+                                           depth, slope, *arrays)
         out = cls(camera, depth, slope, near)
         out._owner, out.culled = owner, bool(culled)
         return out
@@ -513,9 +287,8 @@ class DepthBuffer:
         cam = self.camera
         out = np.empty(len(p), dtype=bool)
         if len(p):
-            _, kernel = _kernels()
-            kernel(p, cam.eye, cam.rotation, self.near, cam.perspective, float(cam.focal), 0.5 * cam.width,
-                   0.5 * cam.height, reach, out)
+            _compiled.visible(p, *_pose(cam), self.near, cam.perspective, float(cam.focal), 0.5 * cam.width,
+                              0.5 * cam.height, reach, out.view(np.uint8))
         return out
 
     def reach(self, radius=1, *, slope_factor=1.0, units=1.0):
@@ -539,9 +312,8 @@ class DepthBuffer:
             return self._reach[1]
         unit = params[2] * UNIT_PIXELS / float(self.camera.focal)  # world units at depth 1, or flat
         out = np.empty_like(self.depth)
-        _kernels()
-        _reach(self.depth, self.slope, self.camera.perspective, params[1], unit, params[0],
-               _work(self._owner, "reach_rows", out.shape), out)
+        _compiled.reach(self.depth, self.slope, self.camera.perspective, params[1], unit, params[0],
+                        _work(self._owner, "reach_rows", out.shape), out)
         out.flags.writeable = False
         self._reach = (params, out)
         return out

@@ -1,5 +1,6 @@
 """Depth-buffer visibility against analytic ray casting (spheres and planes)."""
 import os
+import subprocess
 import sys
 
 import numpy as np
@@ -478,3 +479,40 @@ def test_no_culling_where_back_faces_can_be_nearest():
         buf = DepthBuffer.of_mesh(camera, mesh)
         assert not buf.culled
         np.testing.assert_array_equal(buf.depth, DepthBuffer.render(camera, mesh.vertices, mesh.faces).depth)
+
+
+_THREADS = r"""
+import hashlib, sys
+import numpy as np
+sys.path.insert(0, sys.argv[1])
+from meshes import perturb, sphere
+from lines3d.camera import Camera
+from lines3d.mesh import Mesh
+from lines3d.visibility import DepthBuffer
+V, F = sphere(1.0, 6)  # 40962 vertices, 81920 faces: every loop is split among the threads
+V, _ = perturb(V, F, jitter=0.1, seed=1)
+mesh = Mesh(V, F)
+h = hashlib.sha1()
+for eye, extra in [((0.3, 0.4, 3.0), {}), ((0.3, 0.4, 3.0), {"projection": "orthographic", "view_height": 2.5}),
+                   ((0.1, 0.2, 0.5), {})]:  # the last inside: near-plane clipping
+    cam = Camera(eye, (0, 0, -1), width=800, height=600, **extra)
+    for buf in (DepthBuffer.render(cam, V, F), DepthBuffer.of_mesh(cam, mesh)):
+        samples = V + 0.01 * np.sin(np.arange(V.size).reshape(V.shape))
+        for a in (buf.depth, buf.slope, buf.reach(1), buf.reach(3, slope_factor=0.5), buf.visible(samples),
+                  buf.visible(V, radius=0), np.array([buf.near, buf.culled])):
+            h.update(np.ascontiguousarray(a).tobytes())
+print(h.hexdigest())
+"""
+
+
+def test_the_buffer_and_the_labels_do_not_depend_on_the_number_of_threads():
+    """The rasterizer draws its chunks of faces into buffers of their own, merged in chunk order, and
+    every other loop writes its own elements: 1 and 2 threads give the same bytes."""
+    digests = []
+    for threads in ("1", "2"):
+        env = {**os.environ, "OMP_NUM_THREADS": threads}
+        r = subprocess.run([sys.executable, "-c", _THREADS, os.path.dirname(__file__)], capture_output=True,
+                           text=True, env=env, timeout=600)
+        assert r.returncode == 0, r.stderr[-2000:]
+        digests.append(r.stdout.strip())
+    assert digests[0] == digests[1]
