@@ -33,13 +33,16 @@ cdef inline void _row3(const uint64_t[:, ::1] R, Py_ssize_t i, bint unordered, u
                        uint64_t* c) noexcept nogil:
     """Row i of R into (a, b, c); with ``unordered``, sorted ascending."""
     cdef uint64_t x = R[i, 0], y = R[i, 1], z = R[i, 2], t
-    if unordered:
-        if x > y:
-            t = x; x = y; y = t
-        if y > z:
-            t = y; y = z; z = t
-        if x > y:
-            t = x; x = y; y = t
+    if unordered:  # a sorting network of min and max (no branches to mispredict on random rows)
+        t = x if x < y else y
+        y = y if x < y else x
+        x = t
+        t = y if y < z else z
+        z = z if y < z else y
+        y = t
+        t = x if x < y else y
+        y = y if x < y else x
+        x = t
     a[0] = x
     b[0] = y
     c[0] = z
@@ -51,17 +54,15 @@ def first_equal_rows(const uint64_t[:, ::1] R, bint unordered, int64_t[::1] out)
 
     One pass in row order over an open-addressing hash table (linear probing, at most half full):
     expected linear time."""
-    cdef Py_ssize_t k = R.shape[0], size = 2, t, i
+    cdef Py_ssize_t k = R.shape[0], size = 2, i
     while size < 2 * k:
         size *= 2
-    cdef int64_t* table = <int64_t*>malloc(size * sizeof(int64_t))
-    if table == NULL:
-        raise MemoryError()
+    table_a = np.full(size, -1, np.int64)  # numpy's allocator: large arrays on huge pages, fewer faults
+    cdef int64_t[::1] table_v = table_a
+    cdef int64_t* table = &table_v[0]
     cdef uint64_t mask = <uint64_t>(size - 1), slot, a, b, c, x, y, z
     cdef int64_t j
     with nogil:
-        for t in range(size):
-            table[t] = -1
         for i in range(k):
             _row3(R, i, unordered, &a, &b, &c)
             slot = _mix(_mix(_mix(a) ^ b) ^ c) & mask
@@ -76,7 +77,6 @@ def first_equal_rows(const uint64_t[:, ::1] R, bint unordered, int64_t[::1] out)
                     out[i] = j
                     break
                 slot = (slot + 1) & mask
-    free(table)
 
 
 cdef inline void _merge_sort_by(int64_t[::1] order, Py_ssize_t s, Py_ssize_t e, const int64_t* key,

@@ -170,16 +170,10 @@ cdef inline void _triangle(double x0, double y0, double a0, double x1, double y1
         px = jl + 0.5
         for j in range(jl, jh + 1):
             w0 = s0 * (r0 - dy0 * (px - e0.ax))
-            if w0 < 0.0:
-                px += 1.0
-                continue
             w1 = s1 * (r1 - dy1 * (px - e1.ax))
-            if w1 < 0.0:
-                px += 1.0
-                continue
             w2 = s2 * (r2 - dy2 * (px - e2.ax))
             px += 1.0  # j + 1.5 from here on: exact, as every j + 0.5 is
-            if w2 < 0.0:
+            if w0 < 0.0 or w1 < 0.0 or w2 < 0.0:
                 continue
             total = w0 + w1 + w2
             num = w0 * a0 + w1 * a1 + w2 * a2  # key = num / total, tested without dividing
@@ -294,21 +288,27 @@ cdef void _screen_block(double* vs, Py_ssize_t v0, Py_ssize_t v1, double near, V
         vs[4 * v + 3] = (1.0 if z >= near else 0.0) if finite else NAN
 
 
+cdef inline void _nearest(const double* keys, const double* grads, Py_ssize_t j, Py_ssize_t size, double* a,
+                          double* g) noexcept nogil:
+    """The nearest of the CHUNKS keys of pixel j and its slope (an earlier chunk's on ties)."""
+    cdef Py_ssize_t cc, at
+    a[0] = keys[j]
+    g[0] = grads[j]
+    for cc in range(1, CHUNKS_):
+        at = cc * size + j
+        if keys[at] > a[0]:
+            a[0] = keys[at]
+            g[0] = grads[at]
+
+
 cdef void _merge_row(const double* keys, const double* grads, double* depth, double* slope, Py_ssize_t i,
                      Py_ssize_t size, Py_ssize_t width, bint perspective) noexcept nogil:
-    """Row i of depth and slope from the CHUNKS buffers keys and grads (each ``size`` = h * w values):
-    the nearest key, an earlier chunk's on ties."""
-    cdef Py_ssize_t j, cc, at
+    """Row i of depth and slope from the CHUNKS buffers keys and grads (each ``size`` = h * w values)."""
+    cdef Py_ssize_t j
     cdef double a, g, d
-    for j in range(i * width, (i + 1) * width):
-        a = keys[j]
-        g = grads[j]
-        for cc in range(1, CHUNKS_):
-            at = cc * size + j
-            if keys[at] > a:
-                a = keys[at]
-                g = grads[at]
-        if perspective:
+    if perspective:
+        for j in range(i * width, (i + 1) * width):
+            _nearest(keys, grads, j, size, &a, &g)
             if a > 0.0:
                 d = 1.0 / a
                 depth[j] = d
@@ -316,7 +316,9 @@ cdef void _merge_row(const double* keys, const double* grads, double* depth, dou
             else:
                 depth[j] = INFINITY
                 slope[j] = 0.0
-        else:
+    else:
+        for j in range(i * width, (i + 1) * width):
+            _nearest(keys, grads, j, size, &a, &g)
             depth[j] = -a
             slope[j] = g
 
