@@ -487,6 +487,7 @@ import numpy as np
 sys.path.insert(0, sys.argv[1])
 from meshes import perturb, sphere
 from lines3d.camera import Camera
+from lines3d.compiled.threads import max_threads
 from lines3d.mesh import Mesh
 from lines3d.visibility import DepthBuffer
 V, F = sphere(1.0, 6)  # 40962 vertices, 81920 faces: every loop is split among the threads
@@ -501,7 +502,7 @@ for eye, extra in [((0.3, 0.4, 3.0), {}), ((0.3, 0.4, 3.0), {"projection": "orth
         for a in (buf.depth, buf.slope, buf.reach(1), buf.reach(3, slope_factor=0.5), buf.visible(samples),
                   buf.visible(V, radius=0), np.array([buf.near, buf.culled])):
             h.update(np.ascontiguousarray(a).tobytes())
-print(h.hexdigest())
+print(max_threads(), h.hexdigest())
 """
 
 
@@ -510,9 +511,11 @@ def test_the_buffer_and_the_labels_do_not_depend_on_the_number_of_threads():
     every other loop writes its own elements: 1 and 2 threads give the same bytes."""
     digests = []
     for threads in ("1", "2"):
-        env = {**os.environ, "OMP_NUM_THREADS": threads}
+        env = {**os.environ, "OMP_NUM_THREADS": threads, "NUMBA_NUM_THREADS": threads}  # numba sets OpenMP's too
         r = subprocess.run([sys.executable, "-c", _THREADS, os.path.dirname(__file__)], capture_output=True,
                            text=True, env=env, timeout=600)
         assert r.returncode == 0, r.stderr[-2000:]
-        digests.append(r.stdout.strip())
+        used, digest = r.stdout.split()
+        assert used == threads
+        digests.append(digest)
     assert digests[0] == digests[1]
