@@ -51,6 +51,7 @@ cdef struct Edge:
 
 cdef View _view(const double[::1] eye, const double[:, ::1] rot, bint perspective, double focal, double cx,
                 double cy) noexcept nogil:
+    """The camera as the loops take it (its arrays' values in a struct passed by value)."""
     cdef View cam
     cam.ex, cam.ey, cam.ez = eye[0], eye[1], eye[2]
     cam.r00, cam.r01, cam.r02 = rot[0, 0], rot[0, 1], rot[0, 2]
@@ -145,14 +146,21 @@ cdef inline void _triangle(double x0, double y0, double a0, double x1, double y1
         return
     if not (fabs(area) > 0.0 and fabs(area) < INFINITY):
         return  # zero-area, NaN or overflowing triangle
+    _fill(x0, y0, a0, x1, y1, a1, x2, y2, a2, area, rows, cols, key, grad, width)
+
+
+cdef void _fill(double x0, double y0, double a0, double x1, double y1, double a1, double x2, double y2, double a2,
+                double area, Span rows, Span cols, double* key, double* grad, Py_ssize_t width) noexcept nogil:
+    """The pixel loop of :func:`_triangle` over rows x cols (a function of its own: its registers are
+    allocated apart from the setup's)."""
     cdef double orient = 1.0 if area > 0.0 else -1.0
     cdef Edge e0 = _canonical(x1, y1, x2, y2)  # the edge opposite vertex 0
     cdef Edge e1 = _canonical(x2, y2, x0, y0)
     cdef Edge e2 = _canonical(x0, y0, x1, y1)
     cdef double s0 = orient * e0.s, s1 = orient * e1.s, s2 = orient * e2.s
     # each edge function w = s * ((bx - ax) * (py - ay) - (by - ay) * (px - ax)), its factors that do not
-    # change along a row computed once per row (the same operations, so the same values); the compiler
-    # would not hoist them past the early exits (an FP operation might trap)
+    # change along a row computed once per row (the same operations, so the same values): gcc leaves FP
+    # arithmetic in the loop it is written in (without -fno-trapping-math it might trap)
     cdef double dx0 = e0.bx - e0.ax, dy0 = e0.by - e0.ay, dx1 = e1.bx - e1.ax, dy1 = e1.by - e1.ay
     cdef double dx2 = e2.bx - e2.ax, dy2 = e2.by - e2.ay, r0, r1, r2
     cdef double g = -1.0  # computed on the first pixel won
