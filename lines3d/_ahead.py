@@ -37,7 +37,7 @@ import tempfile
 import time
 
 #: Each kernel module's function that replaces its kernels by numba dispatchers.
-TRIGGERS = {"lines3d.meshkernels": "compiled", "lines3d.kernels": "compiled", "lines3d.visibility": "_kernels"}
+TRIGGERS = {"lines3d.kernels": "compiled"}
 JOBS_FILE = os.path.join(os.path.dirname(__file__), "kernel_jobs.txt")
 #: A claimed job not done after this long (s) is compiled here: the helper is stuck.
 JOB_TIMEOUT = 300.0
@@ -195,8 +195,8 @@ def parse_job(key):
 
 
 #: The order :func:`preload` loads the modules' kernels in: a drawing's view and SVG first (a run with
-#: cached curvature needs only those), then the mesh kernels.
-PRELOAD_ORDER = ("lines3d.kernels", "lines3d.visibility", "lines3d.meshkernels")
+#: cached curvature needs only those).
+PRELOAD_ORDER = ("lines3d.kernels",)
 
 
 def preload(jobs_file=JOBS_FILE):
