@@ -37,7 +37,7 @@ import tempfile
 import time
 
 #: Each kernel module's function that replaces its kernels by numba dispatchers.
-TRIGGERS = {"lines3d.meshkernels": "compiled", "lines3d.curvature": "_compile", "lines3d.kernels": "compiled",
+TRIGGERS = {"lines3d.meshkernels": "compiled", "lines3d.curvature": "_compile",
             "lines3d.visibility": "_kernels", "lines3d.plot": "_compiled"}
 JOBS_FILE = os.path.join(os.path.dirname(__file__), "kernel_jobs.txt")
 #: A claimed job not done after this long (s) is compiled here: the helper is stuck.
@@ -197,8 +197,7 @@ def parse_job(key):
 
 #: The order :func:`preload` loads the modules' kernels in: a drawing's view and SVG first (a run with
 #: cached curvature needs only those), then the mesh and curvature kernels.
-PRELOAD_ORDER = ("lines3d.kernels", "lines3d.visibility", "lines3d.plot",
-                 "lines3d.meshkernels", "lines3d.curvature")
+PRELOAD_ORDER = ("lines3d.visibility", "lines3d.plot", "lines3d.meshkernels", "lines3d.curvature")
 
 
 def preload(jobs_file=JOBS_FILE):

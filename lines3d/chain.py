@@ -62,11 +62,11 @@ class Polylines:
 
     def lengths(self, points=None):
         """(P,) length of each polyline (of ``points`` in place of ``self.points`` if given)."""
-        from .kernels import compiled
+        from .kernels import lengths
 
         p = np.ascontiguousarray(self.points if points is None else points, dtype=np.float64)
         out = np.empty(len(self))
-        compiled()["_lengths"](p.reshape(len(p), -1), np.ascontiguousarray(self.offsets, dtype=np.int64), out)
+        lengths(p.reshape(len(p), -1), self.offsets, out)
         return out
 
     def select(self, mask):
@@ -115,7 +115,7 @@ _TABLES = threading.local()
 
 
 def _key_table(size):
-    """A (>= size,) int64 array of -1, this thread's (:func:`kernels._pair_ends` leaves it all -1)."""
+    """A (>= size,) int64 array of -1, this thread's (:func:`kernels.pair_ends` leaves it all -1)."""
     t = getattr(_TABLES, "table", None)
     if t is None or len(t) < size:
         t = _TABLES.table = np.full(max(size, 1024), -1, np.int64)
@@ -132,13 +132,12 @@ def chain(seg: Segments) -> Polylines:
     s = len(seg)
     if s == 0:
         return Polylines.empty(seg.attrs)
-    from .kernels import compiled
+    from . import kernels
 
-    kernels = compiled()
     keys = np.ascontiguousarray(seg.keys, dtype=np.int64)
     partner = np.empty(2 * s, np.int64)
-    kernels["_pair_ends"](keys, _key_table(int(keys.max()) + 1), partner)
-    order, starts, closed = kernels["_walk"](partner, s)
+    kernels.pair_ends(keys, _key_table(int(keys.max()) + 1), partner)
+    order, starts, closed = kernels.walk(partner, s)
     # each polyline: its first segment's entry end, then every segment's exit end
     offsets = starts + np.arange(len(starts))
     take = np.empty(s + len(starts) - 1, np.int64)

@@ -300,8 +300,8 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
 
 
 #: The code behind a view-independent kind's polylines (their disk-cache entries are keyed by it).
-_LINE_SOURCES = ("drawing.py", "chain.py", "isolines.py", "kernels.py", "fields.py", "lines/curvature_lines.py",
-                 "lines/edges.py")
+_LINE_SOURCES = ("drawing.py", "chain.py", "isolines.py", "kernels.py", "compiled/kernels.pyx", "fields.py",
+                 "lines/curvature_lines.py", "lines/edges.py")
 
 
 def _chained(name, kind, fields, mesh, opts) -> Polylines:

@@ -66,7 +66,7 @@ class ViewFields:
     def _frame(self):
         """ndotv, u, w2, kr_sin2, contour_ndotv, contour_kr, and u, w2 in the frame of
         :attr:`stable_curvature` (ns,) each, in one kernel pass."""
-        from .kernels import compiled
+        from .kernels import frame_fields
 
         s, cam, o = self.surface, self.camera, self.options
         n = len(s.vertices)
@@ -79,8 +79,8 @@ class ViewFields:
             u_c, w2_c, kr_c = u, w2, kr
         else:
             u_c, w2_c, kr_c = self.work("stable_u", n), self.work("stable_w2", n), self.work("contour_kr", n)
-        compiled()["_frame_fields"](s.vertices, s.normals, Nc, c.e1, c.e2, c.k1, c.k2, cc.e1, cc.e2, cc.k1, cc.k2,
-                                    cam.eye, cam.forward, cam.perspective, ndotv, ndotv_c, u, w2, kr, u_c, w2_c, kr_c)
+        frame_fields(s.vertices, s.normals, Nc, c.e1, c.e2, c.k1, c.k2, cc.e1, cc.e2, cc.k1, cc.k2, cam.eye,
+                     cam.forward, cam.perspective, ndotv, ndotv_c, u, w2, kr, u_c, w2_c, kr_c)
         return ndotv, u, w2, kr, ndotv_c, kr_c, u_c, w2_c
 
     @cached_property
@@ -181,15 +181,14 @@ class ViewFields:
         hysteresis' low threshold T = HYSTERESIS[kind] * sc_threshold / fs^2
         (:mod:`lines3d.lines.curvature_lines`); strength = num / (num + den * SC_FADE / fs^2), in [0, 1].
         """
-        from .kernels import compiled
+        from .kernels import sc_fields
 
         u, w2 = self.frame_view
         c = self.curvature
         fs2 = c.feature_size ** 2
         strength, test = self._scalars[0], self._scalars[1]
-        compiled()["_sc_fields"](c.k1, c.k2, c.C, u, w2, self.ndotv,
-                                 HYSTERESIS["suggestive_contours"] * self.options["sc_threshold"] / fs2,
-                                 SC_FADE / fs2, test, strength)
+        threshold = HYSTERESIS["suggestive_contours"] * self.options["sc_threshold"] / fs2
+        sc_fields(c.k1, c.k2, c.C, u, w2, self.ndotv, threshold, SC_FADE / fs2, test, strength)
         return test, strength
 
     @cached_property
@@ -205,7 +204,7 @@ class ViewFields:
         low threshold T = HYSTERESIS[kind] * ar_threshold / fs^2 (:mod:`lines3d.lines.curvature_lines`);
         strength = 1 - T / q1^2 there, else 0.
         """
-        from .kernels import compiled
+        from .kernels import view_curvature
 
         c = self.stable_curvature
         u, w2 = self._frame[6], self._frame[7]
@@ -213,8 +212,7 @@ class ViewFields:
         q1, t1, stretch = self.work("q1", n), self.work("t1", (n, 3)), self.work("stretch", n)
         strength, test = self.work("ar_rows", (2, n))  # rows in the order apparent ridges stack them
         threshold = HYSTERESIS["apparent_ridges"] * self.options["ar_threshold"] / c.feature_size ** 2
-        compiled()["_view_curvature"](c.k1, c.k2, c.e1, c.e2, u, w2, self.ndotv, float(threshold), q1, t1, stretch,
-                                      test, strength)
+        view_curvature(c.k1, c.k2, c.e1, c.e2, u, w2, self.ndotv, threshold, q1, t1, stretch, test, strength)
         return q1, t1, stretch, test, strength
 
     def directional_gradient(self, f, direction, where):
@@ -223,16 +221,15 @@ class ViewFields:
         grad f is the area-weighted mean of the per-face gradients of the linear interpolant of
         f (ns,) over each vertex's faces; direction is (ns, 3).
         """
-        from .kernels import compiled
+        from . import kernels
 
-        s, k = self.surface, compiled()
+        s = self.surface
         offsets, faces = self.vertex_faces
         where = np.ascontiguousarray(where, dtype=bool)
         G = self.work("face_gradients", (len(s.faces), 4))
         out = self.work("directional_gradient", len(s.vertices))
-        k["_face_gradients"](s.vertices, s.faces, np.ascontiguousarray(f, dtype=np.float64), where, G)
-        k["_directional_gradient"](G, np.ascontiguousarray(direction, dtype=np.float64), offsets, faces, where,
-                                   out)
+        kernels.face_gradients(s.vertices, s.faces, f, where, G)
+        kernels.directional_gradient(G, direction, offsets, faces, where, out)
         return out
 
     @property

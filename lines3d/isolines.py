@@ -103,7 +103,7 @@ def candidate_faces(faces, f=None, g=None, all_positive=False, out=None, corners
     in ``g`` (one (n,) array or a sequence of them) is > 0 at one corner at least. Written to
     ``out`` (m,) bool when given. ``corners`` (n,) bool, when given, is set True at the corners of
     those faces and False elsewhere."""
-    from .kernels import compiled
+    from .kernels import faces_where
 
     tests = _tests(g)
     n = len(f) if f is not None else (len(tests[0]) if tests else 0)
@@ -112,8 +112,8 @@ def candidate_faces(faces, f=None, g=None, all_positive=False, out=None, corners
         corners = np.zeros(0, bool)
     else:
         corners[:] = False
-    compiled()["_faces_where"](faces, np.zeros(0) if f is None else np.ascontiguousarray(f, dtype=np.float64),
-                               _rows(tests, n, "candidate_tests"), bool(all_positive), out, corners)
+    faces_where(faces, np.zeros(0) if f is None else f, _rows(tests, n, "candidate_tests"), all_positive, out,
+                corners)
     return out
 
 
@@ -140,7 +140,7 @@ def zero_crossings(vertices, faces, face_edges, f, g=None, attrs=None, face_mask
     -------
     Segments
     """
-    from .kernels import compiled
+    from .kernels import zero_segments
 
     f = np.ascontiguousarray(f, dtype=np.float64)
     tests, names = _tests(g), list(attrs or {})
@@ -152,8 +152,7 @@ def zero_crossings(vertices, faces, face_edges, f, g=None, attrs=None, face_mask
     k = len(idx)
     pts, keys, vals, keep = np.empty((k, 2, 3)), np.empty((k, 2), np.int64), np.empty((k, 2, A.shape[0])), \
         np.empty(k, bool)
-    compiled()["_zero_segments"](np.ascontiguousarray(vertices, dtype=np.float64), faces, face_edges, f, A,
-                                 len(tests), idx, pts, keys, vals, keep)
+    zero_segments(vertices, faces, face_edges, f, A, len(tests), idx, pts, keys, vals, keep)
     return Segments(pts[keep], keys[keep], idx[keep], {a: vals[keep, :, c] for c, a in enumerate(names)})
 
 
@@ -199,7 +198,7 @@ def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, att
     -------
     Segments
     """
-    from .kernels import compiled
+    from . import kernels
 
     tests, names = _tests(g), list(attrs or {})
     if face_mask is None:  # a face whose test fails at all three corners keeps nothing
@@ -209,13 +208,12 @@ def extrema_crossings(vertices, faces, face_edges, slope, direction, g=None, att
     A = _rows([attrs[a] for a in names] + tests, len(slope), "extrema_attrs")
     D = np.ascontiguousarray(direction, dtype=np.float64)
     V = np.ascontiguousarray(vertices, dtype=np.float64)
-    k = compiled()
     count = np.empty(len(idx), np.int64)
-    k["_extrema_count"](V, faces, slope, D, float(flat), idx, count)
+    kernels.extrema_count(V, faces, slope, D, flat, idx, count)
     start = np.zeros(len(idx) + 1, np.int64)
     np.cumsum(count, out=start[1:])
     n = int(start[-1])
     pts, keys, face = np.empty((n, 2, 3)), np.empty((n, 2), np.int64), np.empty(n, np.int64)
     vals, keep = np.empty((n, 2, A.shape[0])), np.empty(n, bool)
-    k["_extrema"](V, faces, face_edges, slope, D, float(flat), A, len(tests), idx, start, pts, keys, face, vals, keep)
+    kernels.extrema(V, faces, face_edges, slope, D, flat, A, len(tests), idx, start, pts, keys, face, vals, keep)
     return Segments(pts[keep], keys[keep], face[keep], {a: vals[keep, :, c] for c, a in enumerate(names)})

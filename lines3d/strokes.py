@@ -43,22 +43,20 @@ def densify(P: Polylines, pixels, step):
     P : Polylines; pixels : (N, 2) image positions of ``P.points``; step : float px.
     Points and attributes are interpolated linearly. Returns the new Polylines.
     """
-    from .kernels import compiled
+    from . import kernels
 
     n = len(P.points)
     if n < 2:
         return P
-    k = compiled()
     pieces = np.empty(n - 1, np.int64)
-    k["_densify_count"](np.ascontiguousarray(pixels, dtype=np.float64), _pair_mask(P), float(step),
-                        float(MAX_SEGMENT_SAMPLES), pieces)
+    kernels.densify_count(pixels, _pair_mask(P), step, MAX_SEGMENT_SAMPLES, pieces)
     count = np.append(np.maximum(pieces, 1), 1)
     start = np.zeros(n + 1, np.int64)
     np.cumsum(count, out=start[1:])
     names = list(P.attrs)
     A = np.concatenate([P.points] + [P.attrs[a][:, None] for a in names], axis=1)
     out = np.empty((int(start[-1]), A.shape[1]))
-    k["_densify"](A, start, pieces, out)
+    kernels.densify(A, start, pieces, out)
     offsets = start[P.offsets]
     offsets[-1] = start[-1]
     attrs = {a: out[:, 3 + c] for c, a in enumerate(names)}
@@ -68,12 +66,12 @@ def densify(P: Polylines, pixels, step):
 def project(camera, points):
     """World points (N, 3) -> (pixels (N, 2), view depth (N,)), as ``camera.project`` and
     ``camera.to_view(points)[:, 2]``, in one parallel pass."""
-    from .kernels import compiled
+    from .kernels import project_points
 
     p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
     px, z = np.empty((len(p), 2)), np.empty(len(p))
-    compiled()["_project_points"](p, camera.eye, camera.rotation, camera.perspective, float(camera.focal),
-                                  0.5 * camera.width, 0.5 * camera.height, px, z)
+    project_points(p, camera.eye, camera.rotation, camera.perspective, camera.focal, 0.5 * camera.width,
+                   0.5 * camera.height, px, z)
     return px, z
 
 
@@ -94,19 +92,18 @@ def split_runs(P: Polylines, label, min_run=2):
 def run_pieces(P: Polylines, label, min_run=2):
     """The pieces of :func:`split_runs` as indices into ``P.points``: (take (M,) int64, offsets (p + 1,)
     int64, piece label (p,) bool, closed (p,) bool)."""
-    from .kernels import compiled
+    from . import kernels
 
     label = np.array(label, dtype=np.bool_).reshape(-1)
     if len(label) == 0:
         return np.zeros(0, np.int64), np.zeros(1, np.int64), np.zeros(0, bool), np.zeros(0, bool)
-    kernels = compiled()
     offsets = np.ascontiguousarray(P.offsets, dtype=np.int64)
     closed = np.ascontiguousarray(P.closed, dtype=np.bool_)
     count = np.empty(2, np.int64)
-    kernels["_runs_count"](offsets, closed, label, int(min_run), count)
+    kernels.runs_count(offsets, closed, label, min_run, count)
     take, out_offsets = np.empty(count[1], np.int64), np.empty(count[0] + 1, np.int64)
     lab, out_closed = np.empty(count[0], np.bool_), np.empty(count[0], np.bool_)
-    kernels["_runs_fill"](offsets, closed, label, take, out_offsets, lab, out_closed)
+    kernels.runs_fill(offsets, closed, label, take, out_offsets, lab, out_closed)
     return take, out_offsets, lab, out_closed
 
 
@@ -162,7 +159,7 @@ def trim_negative_runs(P: Polylines, name, pixels, min_gap):
     then an opening, of the positive set along each line. Each kept piece runs to the first point
     of the run cut after it. The attribute is dropped from the result. Returns the new Polylines.
     """
-    from .kernels import compiled
+    from .kernels import fill_short_runs as fill
 
     attrs = dict(P.attrs)
     values = attrs.pop(name)
@@ -172,7 +169,6 @@ def trim_negative_runs(P: Polylines, name, pixels, min_gap):
     label = np.ascontiguousarray(values >= 0)
     args = (np.ascontiguousarray(P.offsets, dtype=np.int64), np.ascontiguousarray(P.closed, dtype=np.bool_),
             np.ascontiguousarray(pixels, dtype=np.float64))
-    fill = compiled()["_fill_short_runs"]
     fill(*args, label, float(min_gap))  # closing: short negative runs between positive ones are kept
     np.logical_not(label, out=label)
     fill(*args, label, float(min_gap))  # opening: short positive runs between negative ones are cut

@@ -19,7 +19,8 @@ pytestmark = pytest.mark.skipif(os.name != "posix", reason="the helper runs on P
 
 def test_every_job_names_a_kernel_and_its_argument_types():
     jobs = _ahead.read_jobs()
-    assert len(jobs) > 50
+    assert len(jobs) > 40
+    assert {key.split(":")[0] for key in jobs} == set(_ahead.TRIGGERS)  # each numba kernel module has its jobs
     assert len(set(jobs)) == len(jobs)
     for key in jobs:
         dispatcher, args = _ahead.parse_job(key)

@@ -224,7 +224,7 @@ def test_closed_loops_repeat_their_first_point_bitwise(torus, projection, where)
 # --- the compiled key pairing against a sort-based reference -----------------------------------------
 def chain_by_sorting(seg):
     """The reference: pair the ends by sorting their keys (np.unique), then walk (the former chain)."""
-    from lines3d.kernels import compiled
+    from lines3d.kernels import walk
 
     s = len(seg)
     keys = seg.keys.reshape(-1).copy()
@@ -241,7 +241,7 @@ def chain_by_sorting(seg):
     pair = np.flatnonzero(degree == 2)
     a, b = order[first[pair]], order[first[pair] + 1]
     partner[a], partner[b] = b, a
-    order, starts, closed = compiled()["_walk"](partner, s)
+    order, starts, closed = walk(partner, s)
     take = np.insert(order ^ 1, starts[:-1], order[starts[:-1]])
     return take, starts + np.arange(len(starts)), closed
 
