@@ -33,7 +33,15 @@ cdef extern from *:
     #else
     #define L3D_RESTRICT __restrict__
     #endif
+    #if defined(__GNUC__) && !defined(__clang__)
+    #define L3D_SCALAR __attribute__((optimize("no-tree-vectorize")))
+    #else
+    #define L3D_SCALAR
+    #endif
     """
+    # the return type of a loop that runs faster unvectorized: 2-wide SSE2 over points of 3 and 2
+    # interleaved coordinates spends more on shuffles than it saves
+    ctypedef void scalar_void "L3D_SCALAR void"
     ctypedef const double *const_dp "const double * L3D_RESTRICT"
     ctypedef double *out_dp "double * L3D_RESTRICT"
     ctypedef const long long *const_ip "const long long * L3D_RESTRICT"
@@ -79,35 +87,41 @@ def pair_ends(const long long[:, ::1] keys, long long[::1] table, long long[::1]
     two keys are equal count as free. table : (K,) int64, K > every key, all -1; it is all -1 again
     on return. partner : (2 s,) int64 out.
     """
-    cdef Py_ssize_t s = keys.shape[0], i, side
+    cdef Py_ssize_t s = keys.shape[0]
+    if s == 0:
+        return
+    with nogil:
+        _pair_ends(&keys[0, 0], s, &table[0], &partner[0])
+
+
+cdef void _pair_ends(const_ip keys, Py_ssize_t s, out_ip table, out_ip partner) noexcept nogil:
+    cdef Py_ssize_t i, side
     cdef long long e, k, t, j
     cdef bint free
-    with nogil:
-        for i in range(s):
-            free = keys[i, 0] == keys[i, 1]
-            for side in range(2):
-                e = 2 * i + side
-                partner[e] = -1
-                k = keys[i, side]
-                if free or k < 0:
-                    continue
-                t = table[k]
-                if t == -1:  # first end with this key
-                    table[k] = e
-                elif t >= 0:  # second: pair them; table now says "two, the second is e"
-                    partner[e] = t
-                    partner[t] = e
-                    table[k] = -2 - e
-                else:  # third or later: a junction, where no end is joined
-                    j = -2 - t
-                    if partner[j] >= 0:
-                        partner[partner[j]] = -1
-                        partner[j] = -1
-        for i in range(s):
-            for side in range(2):
-                k = keys[i, side]
-                if k >= 0:
-                    table[k] = -1
+    for i in range(s):
+        free = keys[2 * i] == keys[2 * i + 1]
+        for side in range(2):
+            e = 2 * i + side
+            partner[e] = -1
+            k = keys[2 * i + side]
+            if free or k < 0:
+                continue
+            t = table[k]
+            if t == -1:  # first end with this key
+                table[k] = e
+            elif t >= 0:  # second: pair them; table now says "two, the second is e"
+                partner[e] = t
+                partner[t] = e
+                table[k] = -2 - e
+            else:  # third or later: a junction, where no end is joined
+                j = -2 - t
+                if partner[j] >= 0:
+                    partner[partner[j]] = -1
+                    partner[j] = -1
+    for i in range(2 * s):
+        k = keys[i]
+        if k >= 0:
+            table[k] = -1
 
 
 def walk(const long long[::1] partner, Py_ssize_t s):
@@ -750,20 +764,33 @@ def sc_fields(const double[::1] k1, const double[::1] k2, const double[:, ::1] C
                   fade, &test[0], &strength[0])
 
 
-cdef void _project_range(Py_ssize_t lo, Py_ssize_t hi, const_dp P, const_dp eye, const_dp rot, bint perspective,
+cdef scalar_void _project_range(Py_ssize_t lo, Py_ssize_t hi, const_dp P, const_dp eye, const_dp rot, bint perspective,
                          double focal, double cx, double cy, out_dp px, out_dp z) noexcept nogil:
     """:func:`project_points` for the points lo <= i < hi."""
     cdef Py_ssize_t i
     cdef double x, y, d, vx, vy, vz, s
-    for i in range(lo, hi):
-        x, y, d = P[3 * i] - eye[0], P[3 * i + 1] - eye[1], P[3 * i + 2] - eye[2]
-        vx = rot[0] * x + rot[1] * y + rot[2] * d
-        vy = rot[3] * x + rot[4] * y + rot[5] * d
-        vz = rot[6] * x + rot[7] * y + rot[8] * d
-        s = focal / vz if perspective else focal
-        px[2 * i] = cx + s * vx
-        px[2 * i + 1] = cy - s * vy
-        z[i] = vz
+    cdef double ex = eye[0], ey = eye[1], ez = eye[2]
+    cdef double r0 = rot[0], r1 = rot[1], r2 = rot[2], r3 = rot[3], r4 = rot[4], r5 = rot[5]
+    cdef double r6 = rot[6], r7 = rot[7], r8 = rot[8]
+    if perspective:
+        for i in range(lo, hi):
+            x, y, d = P[3 * i] - ex, P[3 * i + 1] - ey, P[3 * i + 2] - ez
+            vx = r0 * x + r1 * y + r2 * d
+            vy = r3 * x + r4 * y + r5 * d
+            vz = r6 * x + r7 * y + r8 * d
+            s = focal / vz
+            px[2 * i] = cx + s * vx
+            px[2 * i + 1] = cy - s * vy
+            z[i] = vz
+    else:
+        for i in range(lo, hi):
+            x, y, d = P[3 * i] - ex, P[3 * i + 1] - ey, P[3 * i + 2] - ez
+            vx = r0 * x + r1 * y + r2 * d
+            vy = r3 * x + r4 * y + r5 * d
+            vz = r6 * x + r7 * y + r8 * d
+            px[2 * i] = cx + focal * vx
+            px[2 * i + 1] = cy - focal * vy
+            z[i] = vz
 
 
 def project_points(const double[:, ::1] P, const double[::1] eye, const double[:, ::1] rot, bint perspective,
@@ -809,7 +836,7 @@ def densify_count(const double[:, ::1] X, const unsigned char[::1] same, double 
         _densify_count_range(c * n // nt, (c + 1) * n // nt, &X[0, 0], &same[0], step, cap, &pieces[0])
 
 
-cdef void _densify_range(Py_ssize_t lo, Py_ssize_t hi, Py_ssize_t n, Py_ssize_t nc, const_dp A, const_ip start,
+cdef scalar_void _densify_range(Py_ssize_t lo, Py_ssize_t hi, Py_ssize_t n, Py_ssize_t nc, const_dp A, const_ip start,
                          const_ip pieces, out_dp out) noexcept nogil:
     """:func:`densify` for the points lo <= i < hi of n; A (n, nc), out (., nc)."""
     cdef Py_ssize_t i, c
