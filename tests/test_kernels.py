@@ -1,7 +1,7 @@
 """The per-view kernels (lines3d.kernels, compiled in lines3d.compiled.kernels): the same results on one
 thread and on two, and the second curvature frame of frame_fields written over the first's arrays.
 
-Loops of fewer than PARALLEL_MIN_SIZE iterations run on one thread, so the thread test draws a torus with
+Loops over fewer than PARALLEL_MIN_SIZE elements run on one thread, so the thread test draws a torus with
 about 50k faces and calls each parallel kernel on inputs of that size, in two fresh processes
 (OMP_NUM_THREADS=1 and 2: the thread count is fixed when OpenMP starts).
 """

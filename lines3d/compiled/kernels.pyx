@@ -3,9 +3,11 @@
 
 Zero crossings and extrema of per-vertex fields in faces, the view-dependent fields per vertex,
 face gradients, projection and densification of points, and the chaining, run-splitting and
-length loops over polylines. Loops over vertices or faces run on OpenMP threads (``prange``,
-one thread below ``PARALLEL_MIN_SIZE`` iterations); each iteration writes only its own outputs,
-so results do not depend on the number of threads.
+length loops over polylines. Loops over vertices, faces or points run on OpenMP threads, one
+below ``PARALLEL_MIN_SIZE`` elements of the arrays they walk (3 per face or point, 4 per face
+gradient, the columns of densify's points: numba's build switch looked at the size of its first
+array); each iteration writes only its own outputs, so results do not depend on the number of
+threads.
 
 Booleans are passed as uint8 views of numpy bool arrays; min/max follow Python's (and numba's)
 ``min(a, b)`` = ``b if b < a else a``, also with NaN.
@@ -378,7 +380,7 @@ def face_gradients(const double[:, ::1] V, const long long[:, ::1] F, const doub
                    const unsigned char[::1] mark, double[:, ::1] G):
     """G[t] = (grad f * A, A) of the linear interpolant of f on face t, A its double area, for the
     faces with a marked corner (zeros elsewhere). V (n, 3), F (m, 3), f (n,), mark (n,); G (m, 4) out."""
-    cdef Py_ssize_t m = F.shape[0], nt = threads_for(m), c
+    cdef Py_ssize_t m = F.shape[0], nt = threads_for(3 * m), c
     if m == 0:
         return
     for c in prange(nt, nogil=True, schedule="static", num_threads=nt):
@@ -394,7 +396,7 @@ def directional_gradient(const double[:, ::1] G, const double[:, ::1] direction,
     cdef Py_ssize_t v, q, n = out.shape[0]
     cdef long long t
     cdef double sx, sy, sz, w
-    for v in prange(n, nogil=True, schedule="static", num_threads=threads_for(n)):
+    for v in prange(n, nogil=True, schedule="static", num_threads=threads_for(4 * G.shape[0])):
         out[v] = 0.0
         if not mark[v]:
             continue
@@ -447,7 +449,7 @@ def extrema_count(const double[:, ::1] V, const long long[:, ::1] F, const doubl
                   const double[:, ::1] D, double flat, const long long[::1] faces, long long[::1] count):
     """count[q] = segments face faces[q] yields: 1 for two crossed sides, 3 for three, else 0.
     V (n, 3), F (m, 3), slope (n,), D (n, 3) unit directions; faces, count (nq,)."""
-    cdef Py_ssize_t nq = faces.shape[0], nt = threads_for(nq), c
+    cdef Py_ssize_t nq = faces.shape[0], nt = threads_for(3 * nq), c
     if nq == 0:
         return
     for c in prange(nt, nogil=True, schedule="static", num_threads=nt):
@@ -560,7 +562,7 @@ def extrema(const double[:, ::1] V, const long long[:, ::1] F, const long long[:
     segments: out_pts (r, 2, 3), out_keys (r, 2) (FE's edge ids, -1 at a centroid or cut),
     out_face (r,), out_attr (r, 2, a), keep (r,).
     """
-    cdef Py_ssize_t nq = faces.shape[0], nt = threads_for(nq), c
+    cdef Py_ssize_t nq = faces.shape[0], nt = threads_for(3 * nq), c
     if nq == 0 or out_face.shape[0] == 0:
         return
     for c in prange(nt, nogil=True, schedule="static", num_threads=nt):
@@ -607,7 +609,7 @@ def faces_where(const long long[:, ::1] F, const double[::1] f, const double[:, 
 
     corners (n,), zeroed, or of length 0 (not wanted): set True at the candidates' corners.
     """
-    cdef Py_ssize_t m = F.shape[0], nt = threads_for(m), c
+    cdef Py_ssize_t m = F.shape[0], nt = threads_for(3 * m), c
     cdef bint mark = corners.shape[0] > 0, has_f = f.shape[0] > 0
     cdef const double *pf = &f[0] if has_f else NULL
     cdef const double *pG = &G[0, 0] if G.shape[0] > 0 and G.shape[1] > 0 else NULL
@@ -655,7 +657,7 @@ def zero_segments(const double[:, ::1] V, const long long[:, ::1] F, const long 
     bitwise), attributes A (a, n) interpolated, then cut by the last ``tests`` rows of A
     (see :func:`_clip`). Outputs pts (q, 2, 3), keys (q, 2) (FE's edge ids), vals (q, 2, a);
     keep[q] says whether anything is left."""
-    cdef Py_ssize_t nq = faces.shape[0], nt = threads_for(nq), c
+    cdef Py_ssize_t nq = faces.shape[0], nt = threads_for(3 * nq), c
     if nq == 0:
         return
     for c in prange(nt, nogil=True, schedule="static", num_threads=nt):
@@ -706,7 +708,7 @@ def frame_fields(const double[:, ::1] P, const double[:, ::1] N, const double[:,
     kr sin^2(theta) = k1 u^2 + k2 w2^2, and u_c, w2_c, kr_c, the same in a second curvature frame
     (ce1, ce2, ck1, ck2). Every output (n,). The second frame's outputs may be the first's arrays
     (then they end with the second frame's values, as when written one after the other)."""
-    cdef Py_ssize_t n = P.shape[0], nt = threads_for(n), c
+    cdef Py_ssize_t n = P.shape[0], nt = threads_for(3 * n), c
     cdef bint shared
     if n == 0:
         return
@@ -797,7 +799,7 @@ def project_points(const double[:, ::1] P, const double[::1] eye, const double[:
                    double focal, double cx, double cy, double[:, ::1] px, double[::1] z):
     """Pixels px (N, 2) and view depth z (N,) of world points P (N, 3) (see Camera.project):
     eye (3,), rot (3, 3) world to view."""
-    cdef Py_ssize_t n = P.shape[0], nt = threads_for(n), c
+    cdef Py_ssize_t n = P.shape[0], nt = threads_for(3 * n), c
     if n == 0:
         return
     for c in prange(nt, nogil=True, schedule="static", num_threads=nt):
@@ -829,7 +831,7 @@ def densify_count(const double[:, ::1] X, const unsigned char[::1] same, double 
     """pieces[i] = parts to cut segment (i, i + 1) into so each is <= step px: ceil(len / step) >= 1,
     with len capped at cap * step (non-finite: 1); 0 where ``same[i]`` is False. X : (N, 2) pixels,
     same, pieces (N - 1,)."""
-    cdef Py_ssize_t n = same.shape[0], nt = threads_for(n), c
+    cdef Py_ssize_t n = same.shape[0], nt = threads_for(2 * X.shape[0]), c
     if n == 0:
         return
     for c in prange(nt, nogil=True, schedule="static", num_threads=nt):
@@ -856,7 +858,7 @@ cdef scalar_void _densify_range(Py_ssize_t lo, Py_ssize_t hi, Py_ssize_t n, Py_s
 def densify(const double[:, ::1] A, const long long[::1] start, const long long[::1] pieces, double[:, ::1] out):
     """Linear samples of the columns of A (N, c): point i emits max(pieces[i], 1) rows from
     out[start[i]], at t = j / pieces[i]; the last point emits itself. pieces (N - 1,)."""
-    cdef Py_ssize_t n = A.shape[0], nc = A.shape[1], nt = threads_for(n), c
+    cdef Py_ssize_t n = A.shape[0], nc = A.shape[1], nt = threads_for(n * nc), c
     if n == 0 or nc == 0:
         return
     for c in prange(nt, nogil=True, schedule="static", num_threads=nt):
