@@ -1,4 +1,5 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+# distutils: extra_compile_args = -fno-math-errno -fno-trapping-math
 """Kernels of lines3d.kernels: the per-view scalar loops numpy cannot vectorize well.
 
 Zero crossings and extrema of per-vertex fields in faces, the view-dependent fields per vertex,
@@ -21,15 +22,13 @@ from lines3d.compiled.parallel cimport threads_for
 
 
 # The loops over vertices and faces are written over raw restrict pointers, one range of iterations per
-# thread, so that the C compiler vectorizes them (it does not through the memoryviews). GCC then also
-# needs to know that floating-point traps and errno are not observed, as LLVM (numba's compiler) assumes
-# by default: it may then compute both sides of a select on a quotient, and inline sqrt. Neither option
-# changes any value computed (no -ffast-math: no reassociation, no contraction, IEEE rounding).
+# thread, so that the C compiler vectorizes them (it does not through the memoryviews). It also needs to
+# know that floating-point traps and errno are not observed (the distutils line above), as LLVM (numba's
+# compiler) assumes by default: it may then compute both sides of a select on a quotient, and vectorize
+# sqrt. Neither option changes any value computed (no -ffast-math: no reassociation, no contraction,
+# IEEE rounding); compilers without them (MSVC) ignore them with a warning.
 cdef extern from *:
     """
-    #if defined(__GNUC__) && !defined(__clang__)
-    #pragma GCC optimize("no-trapping-math", "no-math-errno")
-    #endif
     #if defined(_MSC_VER)
     #define L3D_RESTRICT __restrict
     #else
@@ -666,35 +665,57 @@ def zero_segments(const double[:, ::1] V, const long long[:, ::1] F, const long 
                              &pts[0, 0, 0], &keys[0, 0], &vals[0, 0, 0] if vals.shape[2] > 0 else NULL, &keep[0])
 
 
+cdef inline void _frame_one(Py_ssize_t i, double x, double y, double z, const_dp N, const_dp Nc, const_dp e1,
+                            const_dp e2, const_dp k1, const_dp k2, const_dp ce1, const_dp ce2, const_dp ck1,
+                            const_dp ck2, bint second, out_dp ndotv, out_dp ndotv_c, out_dp u, out_dp w2, out_dp kr,
+                            out_dp u_c, out_dp w2_c, out_dp kr_c) noexcept nogil:
+    """:func:`frame_fields` at vertex i for the unit view vector (x, y, z)."""
+    cdef double a, b
+    ndotv[i] = N[3 * i] * x + N[3 * i + 1] * y + N[3 * i + 2] * z
+    ndotv_c[i] = Nc[3 * i] * x + Nc[3 * i + 1] * y + Nc[3 * i + 2] * z
+    a = e1[3 * i] * x + e1[3 * i + 1] * y + e1[3 * i + 2] * z
+    b = e2[3 * i] * x + e2[3 * i + 1] * y + e2[3 * i + 2] * z
+    u[i] = a
+    w2[i] = b
+    kr[i] = k1[i] * a * a + k2[i] * b * b
+    if second:
+        a = ce1[3 * i] * x + ce1[3 * i + 1] * y + ce1[3 * i + 2] * z
+        b = ce2[3 * i] * x + ce2[3 * i + 1] * y + ce2[3 * i + 2] * z
+        u_c[i] = a
+        w2_c[i] = b
+        kr_c[i] = ck1[i] * a * a + ck2[i] * b * b
+
+
 cdef void _frame_range(Py_ssize_t lo, Py_ssize_t hi, const_dp P, const_dp N, const_dp Nc, const_dp e1, const_dp e2,
                        const_dp k1, const_dp k2, const_dp ce1, const_dp ce2, const_dp ck1, const_dp ck2,
                        double ex, double ey, double ez, double fx, double fy, double fz, bint perspective,
                        bint second, out_dp ndotv, out_dp ndotv_c, out_dp u, out_dp w2, out_dp kr, out_dp u_c,
                        out_dp w2_c, out_dp kr_c) noexcept nogil:
-    """:func:`frame_fields` for the vertices lo <= i < hi; the second frame only when ``second``."""
+    """:func:`frame_fields` for the vertices lo <= i < hi; the second frame only when ``second``. One loop
+    per case, each without branches (the division by r is selected, not skipped), so that it vectorizes."""
     cdef Py_ssize_t i
-    cdef double x, y, z, r, a, b
-    for i in range(lo, hi):
-        if perspective:
+    cdef double x, y, z, r, nx, ny, nz
+    if perspective:
+        for i in range(lo, hi):
             x, y, z = ex - P[3 * i], ey - P[3 * i + 1], ez - P[3 * i + 2]
             r = sqrt(x * x + y * y + z * z)
+            nx, ny, nz = x / r, y / r, z / r
             if r > 0.0:
-                x, y, z = x / r, y / r, z / r
-        else:
-            x, y, z = -fx, -fy, -fz
-        ndotv[i] = N[3 * i] * x + N[3 * i + 1] * y + N[3 * i + 2] * z
-        ndotv_c[i] = Nc[3 * i] * x + Nc[3 * i + 1] * y + Nc[3 * i + 2] * z
-        a = e1[3 * i] * x + e1[3 * i + 1] * y + e1[3 * i + 2] * z
-        b = e2[3 * i] * x + e2[3 * i + 1] * y + e2[3 * i + 2] * z
-        u[i] = a
-        w2[i] = b
-        kr[i] = k1[i] * a * a + k2[i] * b * b
-        if second:
-            a = ce1[3 * i] * x + ce1[3 * i + 1] * y + ce1[3 * i + 2] * z
-            b = ce2[3 * i] * x + ce2[3 * i + 1] * y + ce2[3 * i + 2] * z
-            u_c[i] = a
-            w2_c[i] = b
-            kr_c[i] = ck1[i] * a * a + ck2[i] * b * b
+                x, y, z = nx, ny, nz
+            if second:
+                _frame_one(i, x, y, z, N, Nc, e1, e2, k1, k2, ce1, ce2, ck1, ck2, True, ndotv, ndotv_c, u, w2, kr,
+                           u_c, w2_c, kr_c)
+            else:
+                _frame_one(i, x, y, z, N, Nc, e1, e2, k1, k2, ce1, ce2, ck1, ck2, False, ndotv, ndotv_c, u, w2, kr,
+                           u_c, w2_c, kr_c)
+    else:
+        for i in range(lo, hi):
+            if second:
+                _frame_one(i, -fx, -fy, -fz, N, Nc, e1, e2, k1, k2, ce1, ce2, ck1, ck2, True, ndotv, ndotv_c, u, w2,
+                           kr, u_c, w2_c, kr_c)
+            else:
+                _frame_one(i, -fx, -fy, -fz, N, Nc, e1, e2, k1, k2, ce1, ce2, ck1, ck2, False, ndotv, ndotv_c, u, w2,
+                           kr, u_c, w2_c, kr_c)
 
 
 def frame_fields(const double[:, ::1] P, const double[:, ::1] N, const double[:, ::1] Nc,
