@@ -355,23 +355,12 @@ class _Progress:
                             ncols=min(size.columns, 100), nrows=size.lines,
                             bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}]")
             self._pending = 0
-            self._text = self._note = ""
-            from . import _jit
-
-            _jit.on_first_compile = self._compiling
-
-    def _compiling(self):
-        """From the first kernel compile on (the first run after installing), every stage says so."""
-        self._note = " (first run: compiling, under a minute)"
-        self.bar.set_description_str(self._text + self._note)
-        self.bar.refresh()
 
     def stage(self, text):
         if self.bar is not None:
             self.bar.update(self._pending)
             self._pending = 1
-            self._text = text
-            self.bar.set_description_str(text + self._note)
+            self.bar.set_description_str(text)
 
     def done(self):
         if self.bar is not None:
@@ -393,9 +382,6 @@ class _Progress:
 
     def close(self):
         if self.bar is not None:
-            from . import _jit
-
-            _jit.on_first_compile = None
             self.bar.close()
 
 
@@ -451,72 +437,15 @@ def _verbose():
     log.setLevel(logging.INFO)
 
 
-#: From this input file size on, the lines3d command's background thread also loads the kernels
-#: (lines3d._ahead.preload) when the file is not in the disk cache: about 0.4 s of loads hide beside the
-#: parsing and repair of a 1M-face mesh, which run mostly without the GIL. Beside a small mesh's Python,
-#: or a cached drawing's, they compete for the GIL instead (the README's drawing took 1.29 -> 1.48 s, a
-#: 100k-face OBJ 1.06x, the 268k-face PLY 0.98x, a cached 1M drawing 1.12x).
-PRELOAD_MIN_BYTES = 10_000_000
-
-
-def _preload_wanted(args):
-    """A function telling whether to preload the kernels: some mesh file to draw has at least
-    PRELOAD_MIN_BYTES and is not in the disk cache (it hashes the files: run it beside the drawing)."""
-    large = []
-    for path in args.meshes:
-        try:
-            if os.path.getsize(path) >= PRELOAD_MIN_BYTES:
-                large.append(path)
-        except OSError:  # reported when it is read
-            pass
-    cache = _cache_option(args)
-
-    def wanted():
-        from .mesh import _in_disk_cache
-
-        return any(not _in_disk_cache(path, cache) for path in large)
-
-    return wanted if large else None
-
-
-def _import_numba_meanwhile(preload=None):
-    """Import numba (and set up its runtime, :func:`lines3d._jit.prepare`) in a background thread while
-    this one reads the mesh and its cached fields; then, if ``preload()`` says so, load the cached
-    kernels too (:func:`_preload_wanted`).
-
-    The import takes about 0.3 s of Python byte code; reading the file and the cache entries (file
-    reads, hashing, CRCs) mostly runs without the GIL, so the two overlap. The first compiled kernel
-    waits on the import lock (and numba's compiler lock) until the thread is done; a failure there is
-    retried, and reported, by the main thread.
-    """
-    import threading
-
-    from ._jit import prepare
-
-    def target():
-        try:
-            prepare()
-            if preload is not None and preload():
-                from ._ahead import preload as load_kernels
-
-                load_kernels()
-        except Exception:  # pragma: no cover - the main thread's own import reports it
-            pass
-
-    threading.Thread(target=target, name="lines3d-import-numba", daemon=True).start()
-
-
 def run():
     """The ``lines3d`` command: :func:`main`, then exit at once, as the C tools do.
 
-    The interpreter's teardown (freeing every array and module, and numba's compiled code) took
+    The interpreter's teardown (freeing every array and module) took
     0.2 s of a 3 s cached drawing of a 1M-face mesh. Nothing is left to finish by then but the disk
     cache's background writes, waited for here: outputs are written and closed, child processes
     reaped; the standard streams and logging are flushed here.
     """
     code = main()
-    if "lines3d._ahead" in sys.modules:
-        sys.modules["lines3d._ahead"].stop()  # the first run's compile helper, if it is still running
     if code != 130 and "lines3d.diskcache" in sys.modules:  # not after Ctrl-C: the writes are atomic
         sys.modules["lines3d.diskcache"].flush()  # the disk-cache entries still being written
     logging.shutdown()
@@ -545,7 +474,6 @@ def main(argv=None):
 
         keep_freed_memory()
         avoid_huge_pages()
-        _import_numba_meanwhile(preload=_preload_wanted(args))
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             if not os.environ.get("LINES3D_DEBUG"):
                 warnings.simplefilter("ignore")  # numerical warnings are not the user's business

@@ -291,8 +291,7 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
 
     fields = ViewFields(mesh, camera, opts, reuse=True, render=lambda: DepthBuffer.of_mesh(camera, mesh))
     table = _kinds()
-    # the lines first, then the depth buffer: a first drawing reads the mesh's cached fields before
-    # its first compiled kernel, while the CLI imports numba beside it (cli._import_numba_meanwhile)
+    # the lines first, then the depth buffer, which only visibility needs
     chained = {name: _chained(name, table[name], fields, mesh, opts) for name in names}
     depth = fields.depth_buffer if visibility else None
     layers = {name: _layer(P, camera, depth, opts) for name, P in chained.items()}
@@ -300,8 +299,8 @@ def extract(mesh, camera, lines=("contours", "creases", "boundaries"), visibilit
 
 
 #: The code behind a view-independent kind's polylines (their disk-cache entries are keyed by it).
-_LINE_SOURCES = ("drawing.py", "chain.py", "isolines.py", "kernels.py", "fields.py", "lines/curvature_lines.py",
-                 "lines/edges.py")
+_LINE_SOURCES = ("drawing.py", "chain.py", "isolines.py", "kernels.py", "compiled/kernels.pyx", "fields.py",
+                 "lines/curvature_lines.py", "lines/edges.py")
 
 
 def _chained(name, kind, fields, mesh, opts) -> Polylines:

@@ -1130,7 +1130,7 @@ def load(path, cache=None, *, glb_limits=None) -> Mesh:
         glb.check(path, glb.header(path, data), glb_limits)
     file_key = None
     if store is not None:  # the mesh of these very bytes, stored by an earlier load: no parse
-        file_key = store.key("file", _bytes_digest(path, data), format=ext, readers=_reader_versions())
+        file_key = store.key("file", _bytes_digest(data), format=ext, readers=_reader_versions())
         mesh = _from_file_entry(store, file_key)
         if mesh is not None:
             return mesh.cleaned()
@@ -1147,32 +1147,6 @@ def load(path, cache=None, *, glb_limits=None) -> Mesh:
     return cleaned
 
 
-def _in_disk_cache(path, cache) -> bool:
-    """Whether ``cache`` (as :func:`load`'s) holds the parsed mesh of the file at ``path``: the entry
-    :func:`load` would read instead of parsing (its existence only, not its content)."""
-    from . import diskcache
-
-    store = diskcache.resolve(cache)
-    if store is None:
-        return False
-    path = os.fspath(path)
-    known = _DIGESTS.get(path)  # hashed by load() already, as a drawing's main thread does first
-    digest = known[1] if known is not None and known[0] == _identity(os.stat(path)) else _file_digest(path)
-    ext = os.path.splitext(path)[1].lower().lstrip(".")
-    key = store.key("file", digest, format=ext, readers=_reader_versions())
-    return os.path.exists(store.path(key))
-
-
-#: path -> (its _identity, digest) of the files _file_digest hashed: for _in_disk_cache's guess only
-#: (load() always hashes the bytes it reads)
-_DIGESTS = {}
-
-
-def _identity(st):
-    """What tells a file's versions apart, from its stat result: the file and its size and mtime."""
-    return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns
-
-
 def _unreadable(path, exc=None):
     """The MeshFileError of a mesh file that cannot be read (``exc``: the OSError) or is empty."""
     if exc is None:
@@ -1184,53 +1158,21 @@ def _read_file(path):
     """The bytes of a mesh file; :func:`_unreadable` when it cannot be read or is empty.
 
     A plain read, never a memory map: a map of a file that another process truncates meanwhile
-    kills the reader with SIGBUS. The file's :func:`_identity` is kept for :func:`_bytes_digest`.
+    kills the reader with SIGBUS.
     """
     try:
         with open(path, "rb", buffering=0) as fh:  # unbuffered: one allocation (buffered, a copy joins the chunks)
-            st = os.fstat(fh.fileno())
             data = fh.readall()
     except OSError as exc:
         raise _unreadable(path, exc) from None
     if not data:
         raise _unreadable(path)
-    _IDENTITIES[path] = _identity(st)
     return data
 
 
-#: path -> the _identity of the file as _read_file last opened it
-_IDENTITIES = {}
-
-
-def _bytes_digest(path, data):
-    """Hex hash of ``data``, the bytes :func:`_read_file` read from ``path`` (hashlib releases the GIL
-    while it hashes them: the CLI imports numba beside it); noted in ``_DIGESTS`` for
-    :func:`_in_disk_cache`."""
-    digest = hashlib.blake2b(data, digest_size=20).hexdigest()
-    if path in _IDENTITIES:
-        _DIGESTS[path] = (_IDENTITIES[path], digest)
-    return digest
-
-
-def _file_digest(path):
-    """Hex hash of a mesh file's bytes, read in 1 MB pieces (no copy of the whole file, and no memory
-    map, which a concurrent truncation turns into SIGBUS). :func:`_unreadable` as :func:`_read_file`.
-    For :func:`_in_disk_cache`'s guess only: a file changed while it is hashed gives a digest of no
-    version, which finds no entry."""
-    h = hashlib.blake2b(digest_size=20)
-    buf = bytearray(1 << 20)
-    try:
-        with open(path, "rb", buffering=0) as fh:
-            st = os.fstat(fh.fileno())
-            if st.st_size == 0:
-                raise _unreadable(path)
-            while n := fh.readinto(buf):
-                h.update(memoryview(buf)[:n])
-    except OSError as exc:
-        raise _unreadable(path, exc) from None
-    digest = h.hexdigest()
-    _DIGESTS[path] = (_identity(st), digest)
-    return digest
+def _bytes_digest(data):
+    """Hex hash of ``data``, the bytes :func:`_read_file` read from a mesh file."""
+    return hashlib.blake2b(data, digest_size=20).hexdigest()
 
 
 _READERS = None

@@ -132,7 +132,7 @@ def runs(folder, tmp_path_factory):
         jobs[name] = (o, _cmd("draw", folder / "ugly.ply", "-o", o / "ugly.svg", "--hidden", "--size", "300x200",
                               "--lines", "contours,suggestive_contours,ridges,valleys,apparent_ridges,creases,"
                                          "boundaries"))
-        envs[name] = _env(NUMBA_NUM_THREADS=threads, OMP_NUM_THREADS=threads)
+        envs[name] = _env(OMP_NUM_THREADS=threads)
     names = list(jobs)
     with ThreadPoolExecutor(max_workers=max(os.cpu_count() or 1, 2)) as pool:
         results = list(pool.map(lambda n: _run(jobs[n][1], cwd=jobs[n][0], env=envs.get(n)), names))
@@ -242,7 +242,7 @@ def test_real_mesh_byte_identical_with_1_and_2_threads(name):
 
     path = shared_mesh(name)
     argv = [sys.executable, "-c", _DRAW_HASH, path]
-    envs = [_env(NUMBA_NUM_THREADS=t, OMP_NUM_THREADS=t) for t in ("1", "2", "2")]
+    envs = [_env(OMP_NUM_THREADS=t) for t in ("1", "2", "2")]
     with ThreadPoolExecutor(max_workers=3) as pool:
         results = list(pool.map(lambda env: _run(argv, cwd=os.path.dirname(path), env=env), envs))
     for r in results:

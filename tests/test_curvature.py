@@ -441,7 +441,7 @@ def test_validation():
 
 
 def test_import_is_light():
-    code = "import sys, lines3d.curvature; print(sorted({'numba', 'igl', 'trimesh'} & set(sys.modules)))"
+    code = "import sys, lines3d.curvature; print(sorted({'igl', 'trimesh', 'scipy'} & set(sys.modules)))"
     env = dict(os.environ, PYTHONPATH=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     assert out.stdout.strip() == "[]"

@@ -166,22 +166,44 @@ def test_interrupted_fit_leaves_no_child(fit_input, monkeypatch):
             os.waitpid(pid, os.WNOHANG)  # already reaped
 
 
-def test_the_fit_forks_only_while_no_thread_is_loading_a_kernel(fit_input, monkeypatch):
-    """A child forked while another thread held numba's locks (lines3d._ahead.preload) would deadlock on
-    its first kernel; the fork happens under _jit.LOADING, which that thread takes for each load."""
-    from lines3d import _jit
+_AFTER_OPENMP = r"""
+import sys
+import numpy as np
+import lines3d
+from lines3d import curvature as cv, libigl_fit
+from lines3d.mesh import Mesh
+sys.path.insert(0, sys.argv[1])
+import meshes
 
-    U, G = fit_input
-    held = []
+V, F = meshes.torus(nu=240, nv=100)  # 24k vertices, 48k faces: the per-view loops run on the OpenMP team
+mesh = Mesh(V, F)
+lines3d.extract(mesh, lines3d.Camera.fit(mesh, direction=(0.45, 0.35, 1.0)), lines=["contours"])
+s = mesh.cleaned().smooth_surface(45.0)
+U, G, _, _, _ = cv.libigl_input(s.vertices, s.faces, s.normals)
+import os
+forks = []
+real_fork = os.fork
+def fork():
+    pid = real_fork()
+    if pid:
+        forks.append(pid)
+    return pid
+libigl_fit.os.fork = fork
+got = libigl_fit.principal_curvature(U, G, parts=2)
+import igl
+ref = igl.principal_curvature(U, G, radius=2)
+print(len(forks), all(np.array_equal(a, b) for a, b in zip(got[:4], ref[:4])))
+"""
 
-    def fork():
-        held.append(_jit.LOADING.locked())
-        raise OSError("no fork in this test")  # the slab is then fitted in this process
 
-    monkeypatch.setattr(libigl_fit.os, "fork", fork)
-    got = libigl_fit.principal_curvature(U, G, parts=2)
-    assert held == [True] and not _jit.LOADING.locked()
-    assert_same(got, serial(U, G))
+def test_the_fit_forks_after_the_openmp_team_has_started():
+    """The slabs are forked from a process whose OpenMP threads are running (a drawing came first):
+    the children run no OpenMP region, so none waits on threads that fork did not copy."""
+    r = subprocess.run([sys.executable, "-c", _AFTER_OPENMP, os.path.dirname(__file__)], capture_output=True,
+                       text=True, timeout=300, env={**os.environ, "OMP_NUM_THREADS": "2"})
+    assert r.returncode == 0, r.stderr
+    forks, same = r.stdout.split()
+    assert int(forks) >= 1 and same == "True", "a slab fitted in a child, bit for bit the single call"
 
 
 def shuffled(U, G, seed=0):

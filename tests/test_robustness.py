@@ -908,7 +908,7 @@ def test_property_damaged_analytic_meshes():
 
 # --- bugs found by the property test, one minimal repro each -----------------------------------------------
 def test_a_vertex_in_the_eye_plane():
-    """Was a ZeroDivisionError in the rasterizer (numba's Python error model)."""
+    """Was a ZeroDivisionError in the rasterizer (a division by a zero-area triangle's determinant)."""
     tri = ([[1.0, 0, 0], [0, 1, -1], [-1, 0, -1]], [[0, 1, 2]])
     strict_extract(tri, lines3d.Camera((0, 0, 0), (0, 0, -1), width=W, height=H), lines=["boundaries"])
 
@@ -940,7 +940,7 @@ def test_two_million_faces_draw_in_linear_time():
         assert mesh.repair_report.welded_vertices == len(V) - nu * nu
         assert len(d.polylines("contours")) >= 2 and d.polylines("boundaries") == []
 
-    draw(20)  # numba's cache load and compilation are not part of the measurement
+    draw(20)  # the first call's imports and per-mesh caches are not part of the measurement
     cpu, wall = {}, {}
     for nu in (500, 1000):
         t, c = time.perf_counter(), time.process_time()

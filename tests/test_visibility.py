@@ -355,13 +355,13 @@ def test_conventions_and_validation():
         buf.visible(np.zeros((3, 2)))
 
 
-def test_import_does_not_load_numba():
+def test_import_is_light():
     import subprocess
 
-    code = "import sys, lines3d.visibility; print('numba' in sys.modules)"
+    code = "import sys, lines3d.visibility; print(sorted({'igl', 'trimesh', 'scipy'} & set(sys.modules)))"
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root, check=True)
-    assert out.stdout.strip() == "False"
+    assert out.stdout.strip() == "[]"
 
 
 @pytest.mark.parametrize("projection", ["perspective", "orthographic"])
@@ -511,7 +511,7 @@ def test_the_buffer_and_the_labels_do_not_depend_on_the_number_of_threads():
     every other loop writes its own elements: 1 and 2 threads give the same bytes."""
     digests = []
     for threads in ("1", "2"):
-        env = {**os.environ, "OMP_NUM_THREADS": threads, "NUMBA_NUM_THREADS": threads}  # numba sets OpenMP's too
+        env = {**os.environ, "OMP_NUM_THREADS": threads}
         r = subprocess.run([sys.executable, "-c", _THREADS, os.path.dirname(__file__)], capture_output=True,
                            text=True, env=env, timeout=600)
         assert r.returncode == 0, r.stderr[-2000:]
