@@ -10,14 +10,16 @@ import sys
 from Cython.Build import cythonize
 from setuptools import Extension, setup
 
-# OpenMP for the parallel loops; -O3 without -ffast-math or -march=native, so every machine computes
-# the same floating-point results as every other, and as the tests' closed-form gates expect
+# OpenMP for the parallel loops; -O3 without -ffast-math or -march=native, and no fused multiply-adds,
+# so every machine computes the same floating-point results as every other. Neither errno nor traps
+# are read from the kernels: saying so lets GCC vectorize sqrt and selects without changing a value.
 if sys.platform == "win32":
     compile_args, link_args = ["/O2", "/openmp"], []
 elif sys.platform == "darwin":
-    compile_args, link_args = ["-O3", "-Xpreprocessor", "-fopenmp"], ["-lomp"]
+    compile_args, link_args = ["-O3", "-Xpreprocessor", "-fopenmp", "-ffp-contract=off", "-fno-math-errno"], ["-lomp"]
 else:
-    compile_args, link_args = ["-O3", "-fopenmp"], ["-fopenmp"]
+    compile_args = ["-O3", "-fopenmp", "-ffp-contract=off", "-fno-math-errno", "-fno-trapping-math"]
+    link_args = ["-fopenmp"]
 
 extensions = [
     Extension("lines3d.compiled." + os.path.splitext(os.path.basename(path))[0], [path],

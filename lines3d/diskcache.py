@@ -78,8 +78,9 @@ _PENDING_LOCK = threading.Lock()
 _WRITER = None
 
 #: the code behind the cached fields, and the parsers of the files whose arrays are cached
-_SOURCES = ("mesh.py", "meshkernels.py", "curvature.py", "curvature_tensors.py", "curvature_smoothing.py",
-            "feature_size.py", "compiled/curvature.pyx", "libigl_fit.py", "diskcache.py", "glb.py", "stl.py")
+_SOURCES = ("mesh.py", "meshkernels.py", "compiled/meshkernels.pyx", "curvature.py", "curvature_tensors.py",
+            "curvature_smoothing.py", "feature_size.py", "compiled/curvature.pyx", "libigl_fit.py", "diskcache.py",
+            "glb.py", "stl.py")
 _code_hash = None
 
 

@@ -1,5 +1,4 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
-# distutils: extra_compile_args = -fno-math-errno -fno-trapping-math
 """Kernels of lines3d.kernels: the per-view scalar loops numpy cannot vectorize well.
 
 Zero crossings and extrema of per-vertex fields in faces, the view-dependent fields per vertex,
@@ -23,10 +22,10 @@ from lines3d.compiled.parallel cimport threads_for
 
 # The loops over vertices and faces are written over raw restrict pointers, one range of iterations per
 # thread, so that the C compiler vectorizes them (it does not through the memoryviews). It also needs to
-# know that floating-point traps and errno are not observed (the distutils line above), as LLVM (numba's
-# compiler) assumes by default: it may then compute both sides of a select on a quotient, and vectorize
-# sqrt. Neither option changes any value computed (no -ffast-math: no reassociation, no contraction,
-# IEEE rounding); compilers without them (MSVC) ignore them with a warning.
+# know that floating-point traps and errno are not observed (setup.py's -fno-trapping-math and
+# -fno-math-errno): it may then compute both sides of a select on a quotient, and vectorize sqrt.
+# Neither option changes any value computed (no -ffast-math: no reassociation, no contraction, IEEE
+# rounding).
 cdef extern from *:
     """
     #if defined(_MSC_VER)
