@@ -191,7 +191,7 @@ def user_env():
 def child_env(args, numba_cache_dir=None):
     env = user_env()
     if args.threads:
-        env["NUMBA_NUM_THREADS"] = str(args.threads)
+        env["NUMBA_NUM_THREADS"] = env["OMP_NUM_THREADS"] = str(args.threads)  # numba: for numba-era bases
         env["OMP_NUM_THREADS"] = str(args.threads)
     if numba_cache_dir:
         env["NUMBA_CACHE_DIR"] = str(numba_cache_dir)
@@ -979,7 +979,7 @@ def main(argv=None):
     p.add_argument("--no-4m", action="store_true", help="skip the 4M-face subdivided mesh in the scaling run")
     p.add_argument("--views", type=int, help="timed views per mesh (default 7, quick 3; the 4M mesh uses <= 3)")
     p.add_argument("--repeats", type=int, help="repeats of precompute pairs and CLI runs (default 3, quick 2)")
-    p.add_argument("--threads", type=int, help="NUMBA_NUM_THREADS for the children (default: numba's, = nproc)")
+    p.add_argument("--threads", type=int, help="OMP_NUM_THREADS for the children (default: OpenMP's, = nproc)")
     p.add_argument("--timeout", type=float, default=3600, help="seconds per child process")
     p.add_argument("--keep-freed-memory", action="store_true",
                    help="the API children call lines3d.keep_freed_memory() and avoid_huge_pages() first, as the "
