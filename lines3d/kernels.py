@@ -8,20 +8,10 @@ of threads.
 """
 import numpy as np
 
+from .compiled import flags as _bool_in
+from .compiled import float64 as _f64
+from .compiled import int64 as _i64
 from .compiled import kernels as _compiled
-
-
-def _f64(a):
-    return np.ascontiguousarray(a, dtype=np.float64)
-
-
-def _i64(a):
-    return np.ascontiguousarray(a, dtype=np.int64)
-
-
-def _bool_in(a):
-    """A read-only boolean input as the uint8 view the loops take."""
-    return np.ascontiguousarray(a, dtype=np.bool_).view(np.uint8)
 
 
 def _bool_out(a):

@@ -7,20 +7,10 @@ share memory, so a bool output is written in place). The loops are serial: each 
 """
 import numpy as np
 
+from .compiled import flags as _flags
+from .compiled import float64 as _f64
+from .compiled import int64 as _i64
 from .compiled import meshkernels as _compiled
-
-
-def _i64(a):
-    return np.ascontiguousarray(a, dtype=np.int64)
-
-
-def _f64(a):
-    return np.ascontiguousarray(a, dtype=np.float64)
-
-
-def _flags(a):
-    """A bool input as the uint8 array the loops read."""
-    return np.ascontiguousarray(a, dtype=np.bool_).view(np.uint8)
 
 
 def first_equal_rows(R, unordered, out):

@@ -5,3 +5,21 @@ front that validates, allocates and documents; the kernels take contiguous array
 preallocated outputs. Loops marked parallel run on OpenMP threads (``OMP_NUM_THREADS``); each
 iteration writes only its own outputs, so results do not depend on the number of threads.
 """
+
+import numpy as np
+
+
+def float64(a):
+    """``a`` as the C-contiguous float64 array the kernels take (a copy only where needed)."""
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def int64(a):
+    """``a`` as the C-contiguous int64 array the kernels take (a copy only where needed)."""
+    return np.ascontiguousarray(a, dtype=np.int64)
+
+
+def flags(a):
+    """A boolean array as the uint8 view the kernels take (numpy bools bind to no memoryview); a view
+    of a contiguous bool array shares its memory, so a kernel's writes reach it."""
+    return np.ascontiguousarray(a, dtype=np.bool_).view(np.uint8)
