@@ -13,8 +13,8 @@ from .errors import CameraError, Lines3dError, MeshError, MeshFileError, OptionE
 from .memory import avoid_huge_pages, keep_freed_memory
 from .mesh import FORMATS, Mesh, RepairReport, load, repair
 from .scale import auto_smoothing
+from .version import __version__
 
-__version__ = "0.1.0"
 __all__ = ["Camera", "Drawing", "Mesh", "load", "repair", "RepairReport", "FORMATS", "extract", "kinds",
            "examples", "DEFAULTS", "auto_smoothing", "keep_freed_memory", "avoid_huge_pages",
            "Lines3dError", "MeshError", "MeshFileError", "CameraError", "OptionError", "OutputError"]

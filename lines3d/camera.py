@@ -192,7 +192,8 @@ class Camera:
         The bounding sphere of the vertices (centre of the box, radius to the farthest vertex) is
         framed with ``margin`` (fraction of the image) to spare on the tighter side.
         """
-        from .mesh import as_mesh, column_box
+        from .compiled import column_box
+        from .mesh import as_mesh
 
         if projection not in PROJECTIONS:
             raise CameraError(f"projection must be one of {PROJECTIONS}, got {projection!r}")

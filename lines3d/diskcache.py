@@ -493,7 +493,7 @@ def sources_hash(names) -> str:
 def _versions():
     global _code_hash
     if _code_hash is None:
-        from . import __version__
+        from .version import __version__
 
         _code_hash = (__version__, package_stamp("igl"), sources_hash(_SOURCES))
     return _code_hash

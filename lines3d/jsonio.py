@@ -54,7 +54,7 @@ def strokes_data(S, layers, camera, metadata=None) -> dict:
     camera : the :class:`~lines3d.Camera` whose image the pixels are in
     metadata : None, a title str or a dict (``title``, ``command``, ``options``, ``description``)
     """
-    from . import __version__
+    from .version import __version__
     from .plot import WORLD
     from .style import _label, _layers, _unique_id, command_text, metadata_dict
 

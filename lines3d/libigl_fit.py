@@ -115,7 +115,7 @@ def _spread_bits(x):
 def _local_order(U, G):
     """A Morton (Z-curve) order of the vertices, (k,) int64 (row i of the new order is vertex order[i]),
     and the faces renumbered to it and sorted by their lowest corner, (g, 3) int64."""
-    from .mesh import column_box
+    from .compiled import column_box
 
     lo, hi = column_box(U)
     scale = (2 ** 21 - 1) / max(float((hi - lo).max()), 1e-300)
@@ -162,7 +162,7 @@ def _fit(U, G, parts):
 
 def _slabs(U, parts):
     """(k,) slab index 0..parts-1 of each vertex: equal counts along the longest axis of the box."""
-    from .mesh import column_box
+    from .compiled import column_box
 
     lo, hi = column_box(U)
     axis = int(np.argmax(hi - lo))

@@ -10,6 +10,7 @@ from functools import cached_property
 
 import numpy as np
 
+from .compiled import column_box
 from .errors import MeshError, MeshFileError
 
 log = logging.getLogger("lines3d")
@@ -25,14 +26,6 @@ MIN_EXTENT = 1e-50
 #: Faces with less area than this times the squared mean edge length count as slivers: their
 #: normal is noise (a needle's normal can point anywhere), so they never make a crease.
 SLIVER_AREA = 1e-8
-
-
-def column_box(P):
-    """(lo, hi) per-column minima and maxima (d,) of the points P (k >= 1, d); one column at a time,
-    as numpy's axis-0 reductions of a narrow array are about 8x slower (20 against 2.5 ms at 540k x 3)."""
-    P = np.asarray(P)
-    return (np.array([P[:, i].min() for i in range(P.shape[1])]),
-            np.array([P[:, i].max() for i in range(P.shape[1])]))
 
 
 def _distinct_corners(F):

@@ -795,7 +795,7 @@ def command_text(cmd) -> str:
 def _description(metadata):
     """(title or None, description text): the lines3d version, the command, the options (sorted
     JSON) and any description; user text made XML-safe with :func:`lines3d.svg.xml_text`."""
-    from . import __version__
+    from .version import __version__
 
     metadata = metadata_dict(metadata)
     lines = [f"lines3d {__version__}"]
