@@ -1,9 +1,9 @@
 """The strokes' clean-up between dedupe and ordering (steps 2-4 of :func:`lines3d.plot.process`).
 
 :func:`merge` joins ends within a pen width (and draws on from T junctions), :func:`drop_short`,
-:func:`drop_remnants` and :func:`drop_weak` leave strokes out, :func:`trim_reversals` cuts where a stroke doubles back (its
-distances in :mod:`lines3d.compiled.cleanup`) and :func:`simplify` thins the points (Douglas-Peucker).
-Lengths and tolerances are in image pixels.
+:func:`drop_remnants` and :func:`drop_weak` leave strokes out, :func:`trim_reversals` cuts where a
+stroke doubles back (its distances in :mod:`lines3d.compiled.cleanup`) and :func:`simplify` thins the
+points (Douglas-Peucker). Lengths and tolerances are in image pixels.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import numpy as np
 from .compiled import cleanup as _compiled
 from .errors import OptionError
 from . import grid2d
-from .pixel_strokes import MERGED_KIND, Strokes, _densify, _gather, _tolerance
+from .pixel_strokes import MERGED_KIND, Strokes, densify_strokes, gather_pieces, pixel_tolerance
 from .strokes import PEN_WIDTH
 
 #: A stroke is cut where another one ends on its middle (:func:`merge`) only this far (px) from its own
@@ -47,7 +47,7 @@ def merge(S: Strokes, tolerance=0.5, merge_kinds=False, junctions=True) -> Strok
     drawn on from it: the other stroke is cut there, and the ending one joins the straighter of the
     two halves. Halves that nothing joins are joined back.
     """
-    tol = _tolerance(tolerance, "merge_tolerance", allow_none=False)
+    tol = pixel_tolerance(tolerance, "merge_tolerance", allow_none=False)
     if merge_kinds:
         label = merge_kinds if isinstance(merge_kinds, str) else MERGED_KIND
         S = Strokes(S.points, S.offsets, S.attrs, S.closed, label, S.hidden, S.keep, S.size)
@@ -146,7 +146,7 @@ def merge(S: Strokes, tolerance=0.5, merge_kinds=False, junctions=True) -> Strok
             idx = np.append(idx, idx[0])
         pieces.append(idx), closed.append(is_closed), kind.append(S.kind[seq[0][0]])
         hidden.append(S.hidden[seq[0][0]])
-    return _gather(S, pieces, closed, kind, hidden)
+    return gather_pieces(S, pieces, closed, kind, hidden)
 
 
 def _split_at_junctions(S: Strokes, tol, layer):
@@ -200,7 +200,7 @@ def _split_at_junctions(S: Strokes, tol, layer):
                     groups.append((cs[i - 1] if i > 0 else -1, cs[i] if i < len(cs) else -1))
         k = len(pieces) - len(kind)
         kind.extend([S.kind[s]] * k), hidden.extend([S.hidden[s]] * k), new_layer.extend([layer[s]] * k)
-    out = _gather(ext, pieces, closed, kind, hidden)
+    out = gather_pieces(ext, pieces, closed, kind, hidden)
     return out, np.asarray(groups, np.int64).reshape(-1), np.asarray(new_layer, np.int64)
 
 
@@ -209,7 +209,7 @@ def _split_at_junctions(S: Strokes, tol, layer):
 
 def drop_short(S: Strokes, min_length=3.0) -> Strokes:
     """The strokes at least ``min_length`` px long."""
-    m = _tolerance(min_length, "min_length", allow_none=False)
+    m = pixel_tolerance(min_length, "min_length", allow_none=False)
     return S.select(S.lengths() >= m) if m > 0 and len(S) else S
 
 
@@ -225,7 +225,7 @@ def drop_remnants(S: Strokes, tolerance=2 * PEN_WIDTH, max_length=REMNANT_LENGTH
     thickens the line beside it: removing it moves no drawn point more than ``tolerance``. What is
     left of a contour beside the outline after dedupe, and the strands at a cusp, are such remnants.
     Returns the new Strokes."""
-    tol = _tolerance(tolerance, "remnant_tolerance", allow_none=False)
+    tol = pixel_tolerance(tolerance, "remnant_tolerance", allow_none=False)
     if tol == 0 or len(S) == 0:
         return S
     lengths = S.lengths()
@@ -239,7 +239,7 @@ def drop_remnants(S: Strokes, tolerance=2 * PEN_WIDTH, max_length=REMNANT_LENGTH
         ext = np.array([np.ptp(S.points[a:b], axis=0).max() for a, b in
                         zip(S.offsets[:-1][loops], S.offsets[1:][loops])])
         drop[np.flatnonzero(loops)[ext < tol]] = True
-    D = _densify(S, tol / 4)
+    D = densify_strokes(S, tol / 4)
     sid = D.stroke_ids()
     # a stroke is covered only by better-ranked ones: longer, then earlier
     rank = np.empty(len(S), np.int64)
@@ -283,7 +283,7 @@ def trim_reversals(S: Strokes, tolerance=1.0, max_turn=155.0, simplify_tolerance
     the others are cut on a copy densified to ``tolerance / 4`` (simplified again to ``simplify_tolerance`` if
     given; :func:`process` runs this before :func:`simplify`, so every point stays on the original lines).
     """
-    tol = _tolerance(tolerance, "reversal tolerance", allow_none=False)
+    tol = pixel_tolerance(tolerance, "reversal tolerance", allow_none=False)
     n = len(S.points)
     if n < 3 or len(S) == 0 or tol == 0:
         return S
@@ -301,7 +301,7 @@ def trim_reversals(S: Strokes, tolerance=1.0, max_turn=155.0, simplify_tolerance
     rest_of_S = S.select(~np.isin(np.arange(len(S)), touched))
     T = S.select(touched)
     T.attrs["_index"] = np.arange(len(T.points), dtype=float)
-    S = _densify(T, tol / 4)
+    S = densify_strokes(T, tol / 4)
     original = S.attrs.pop("_index") % 1 == 0  # the points of T; the inserted ones only place the cuts
     pieces, kind, hidden = [], [], []
     for i in range(len(S)):
@@ -334,7 +334,7 @@ def trim_reversals(S: Strokes, tolerance=1.0, max_turn=155.0, simplify_tolerance
             rest = short[run:]  # from the last coincident point on (the cut starts a new stroke)
             if len(rest) >= 2:
                 todo.append(rest if short is right else rest[::-1])
-    out = _gather(S, pieces, np.zeros(len(pieces), bool), kind, hidden)
+    out = gather_pieces(S, pieces, np.zeros(len(pieces), bool), kind, hidden)
     if simplify_tolerance is not None:
         out = simplify(out, simplify_tolerance)
     return Strokes.concatenate([rest_of_S, out], size=S.size)
@@ -359,7 +359,7 @@ def simplify(S: Strokes, tolerance=0.1, keep=None) -> Strokes:
     recursion runs for all strokes at once: each round splits every open interval at its farthest
     point, so the cost is O(N) numpy work per level of the recursion.
     """
-    tol = _tolerance(tolerance, "simplify_tolerance", allow_none=False)
+    tol = pixel_tolerance(tolerance, "simplify_tolerance", allow_none=False)
     n = len(S.points)
     if n == 0:
         return S

@@ -216,7 +216,7 @@ def _check_args(args):
 def _output_options(args):
     """Check the style, page and stroke options; keep the parsed style and page on ``args``."""
     from .errors import OptionError
-    from .plot import _tolerance
+    from .plot import pixel_tolerance
     from .style import get_page, get_style
 
     args.style_obj = get_style(args.style)
@@ -224,7 +224,7 @@ def _output_options(args):
         get_page(args.page, args.orientation, args.margin, args.fit)
     for name in ("dedupe_tolerance", "doubles_tolerance", "merge_tolerance", "simplify", "reversal_tolerance",
                  "remnant_tolerance"):
-        _tolerance(getattr(args, name), "--" + name.replace("_", "-"), allow_none=False)
+        pixel_tolerance(getattr(args, name), "--" + name.replace("_", "-"), allow_none=False)
     if not 0 < args.png_scale <= 16:
         raise OptionError(f"--png-scale must be in (0, 16], got {args.png_scale!r}")
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from .compiled import doubles as _compiled
 from .errors import OptionError
-from .pixel_strokes import Strokes, _densify, _runs, _tangents, _tolerance, arc_length
+from .pixel_strokes import Strokes, densify_strokes, stroke_runs, unit_tangents, pixel_tolerance, arc_length
 
 #: Which kind keeps a line that several kinds draw: earlier in this tuple wins. Kinds not listed
 #: come after, in the order they appear.
@@ -48,7 +48,7 @@ def dedupe(S: Strokes, tolerance=1.0, priority=PRIORITY, max_angle=30.0):
     Returns ``(strokes, removed)``: the new Strokes and ``removed[lower][higher]``, the length (px) of
     kind ``lower`` dropped because kind ``higher`` draws it.
     """
-    tol = _tolerance(tolerance, "dedupe_tolerance", allow_none=False)
+    tol = pixel_tolerance(tolerance, "dedupe_tolerance", allow_none=False)
     cos_max = math.cos(math.radians(float(max_angle)))
     removed: dict = {}
     if tol == 0 or len(S) == 0:
@@ -66,9 +66,9 @@ def dedupe(S: Strokes, tolerance=1.0, priority=PRIORITY, max_angle=30.0):
             if higher is None:
                 out[(flag, kind)] = low
                 if not last:
-                    higher = _Samples.of(_densify(low, h))
+                    higher = _Samples.of(densify_strokes(low, h))
                 continue
-            L = _Samples.of(_densify(low, h))
+            L = _Samples.of(densify_strokes(low, h))
             low, gone, kept = _remove_coincident(low, L, higher, tol, cos_max)
             for k, v in gone.items():
                 removed.setdefault(kind, {})
@@ -100,7 +100,7 @@ class _Samples:
 
     @classmethod
     def of(cls, D: Strokes):
-        return cls(D, _tangents(D), D.lengths())
+        return cls(D, unit_tangents(D), D.lengths())
 
     def select(self, mask):
         D = self.strokes
@@ -127,8 +127,8 @@ def _remove_coincident(low: Strokes, L: _Samples, high: _Samples, tol, cos_max):
     hkind = codes.reshape(-1)[hid]
 
     X, TX = L.strokes.points, L.tangents
-    first = _first_alongside(X, TX, H.points, high.tangents, arc, total, is_open, LOOSE * tol, cos_max, k=8)
-    strict = _first_alongside(X, TX, H.points, high.tangents, arc, total, is_open, tol, cos_max)
+    first = first_alongside(X, TX, H.points, high.tangents, arc, total, is_open, LOOSE * tol, cos_max, k=8)
+    strict = first_alongside(X, TX, H.points, high.tangents, arc, total, is_open, tol, cos_max)
     # ignore coincident runs shorter than tol (a shallow crossing, a touch)
     sid = L.strokes.stroke_ids()
     seg = np.linalg.norm(np.diff(X, axis=0), axis=1)  # (n - 1,) sample spacing
@@ -147,9 +147,9 @@ def _remove_coincident(low: Strokes, L: _Samples, high: _Samples, tol, cos_max):
     # slivers left beside a coincidence go too: pieces shorter than tol, and pieces lying all along
     # within LOOSE tol of the higher strokes (a strand that parts slowly from the line it doubles)
     keep = ~coin & ~_sliver_runs(~coin, first >= 0, sid)
-    cut = _runs(L.strokes.select(touched), keep[np.repeat(touched, L.strokes.counts)], extend=True)
+    cut = stroke_runs(L.strokes.select(touched), keep[np.repeat(touched, L.strokes.counts)], extend=True)
     cut = cut.select(cut.lengths() >= tol)
-    kept = _Samples.concatenate([L.select(~touched), _Samples.of(_densify(cut, tol / 4))])
+    kept = _Samples.concatenate([L.select(~touched), _Samples.of(densify_strokes(cut, tol / 4))])
     return Strokes.concatenate([low.select(~touched), cut], size=low.size), gone, kept
 
 
@@ -167,7 +167,7 @@ def drop_doubles(S: Strokes, tolerance=1.0, max_angle=30.0, kinds=DOUBLES_KINDS)
     ``tolerance`` left by a cut are dropped. Only strokes of ``kinds`` are looked at. Returns the
     new Strokes.
     """
-    tol = _tolerance(tolerance, "dedupe_tolerance", allow_none=False)
+    tol = pixel_tolerance(tolerance, "dedupe_tolerance", allow_none=False)
     mine = np.isin(S.kind.astype(str), list(kinds))
     if tol == 0 or not mine.any():
         return S
@@ -179,7 +179,7 @@ def drop_doubles(S: Strokes, tolerance=1.0, max_angle=30.0, kinds=DOUBLES_KINDS)
     # rank: longer strokes first, then earlier ones; a point is doubled only by a better-ranked stroke
     rank = np.empty(len(M), np.int64)
     rank[np.lexsort((np.arange(len(M)), -lengths))] = np.arange(len(M))
-    L = _Samples.of(_densify(M, tol / 2))
+    L = _Samples.of(densify_strokes(M, tol / 2))
     D = L.strokes
     sid = D.stroke_ids()
     from . import grid2d
@@ -198,7 +198,7 @@ def drop_doubles(S: Strokes, tolerance=1.0, max_angle=30.0, kinds=DOUBLES_KINDS)
     touched = np.bincount(sid[doubled], minlength=len(M)) > 0
     if not touched.any():
         return S
-    cut = _runs(D.select(touched), ~doubled[np.repeat(touched, D.counts)], extend=True)
+    cut = stroke_runs(D.select(touched), ~doubled[np.repeat(touched, D.counts)], extend=True)
     cut = cut.select(cut.lengths() >= tol)
     return _in_layer_order(S, [S.select(~mine), M.select(~touched), cut])
 
@@ -215,7 +215,7 @@ def _in_layer_order(S: Strokes, parts) -> Strokes:
 # --- shared --------------------------------------------------------------------------------------------
 
 
-def _first_alongside(X, TX, P, TP, arc, total, is_open, tol, cos_max, k=4):
+def first_alongside(X, TX, P, TP, arc, total, is_open, tol, cos_max, k=4):
     """(n,) for each point X[i] (n, 2) with unit tangent TX[i]: the nearest of its ``k`` nearest
     samples P[j] (p, 2) within ``tol`` that runs alongside it, or -1. Alongside: tangents TX[i], TP[j]
     within ``arccos(cos_max)`` of parallel, and X[i] not past an open end of j's stroke (its arc

@@ -10,7 +10,7 @@ import numpy as np
 from .chain import ranges
 from .compiled import ordering as _compiled
 from .errors import OptionError
-from .pixel_strokes import Strokes, _gather, layer_keys
+from .pixel_strokes import Strokes, gather_pieces, layer_keys
 
 
 def pen_up_travel(S: Strokes, origin=None) -> float:
@@ -58,7 +58,7 @@ def order(S: Strokes, origin=(0.0, 0.0), improve=True, kicks=None, neighbours=16
             pieces.append(idx[::-1] if rev else idx), closed.append(S.closed[s]), kind.append(S.kind[s])
             hidden.append(S.hidden[s])
         pen = S.points[pieces[-1][-1]]
-    return _gather(S, pieces, closed, kind, hidden)
+    return gather_pieces(S, pieces, closed, kind, hidden)
 
 
 def _order_layer(S, sel, pen, improve, kicks, neighbours):

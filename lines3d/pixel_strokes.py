@@ -150,7 +150,7 @@ class Strokes:
         pixels = np.asarray(pixels, float).reshape(-1, 2)
         S = cls(pixels, polylines.offsets, dict(polylines.attrs), polylines.closed, kind, hidden, size=size)
         finite = np.all(np.isfinite(pixels), axis=1)
-        return S if finite.all() else _runs(S, finite)
+        return S if finite.all() else stroke_runs(S, finite)
 
     @classmethod
     def from_drawing(cls, drawing, kinds=None, hidden=False):
@@ -256,7 +256,7 @@ def _lengths(points, offsets):
     return np.bincount(sid, d, minlength=p)
 
 
-def _gather(S: Strokes, pieces, closed, kind, hidden) -> Strokes:
+def gather_pieces(S: Strokes, pieces, closed, kind, hidden) -> Strokes:
     """New Strokes from a list of index arrays into ``S``'s points (piece ends become ``keep``)."""
     pieces = [np.asarray(i, np.int64) for i in pieces]
     take = np.concatenate(pieces) if pieces else np.zeros(0, np.int64)
@@ -265,7 +265,7 @@ def _gather(S: Strokes, pieces, closed, kind, hidden) -> Strokes:
                    np.asarray(list(kind), object), np.asarray(hidden, bool), S.keep[take], S.size)
 
 
-def _runs(S: Strokes, mask, extend=False, min_points=2) -> Strokes:
+def stroke_runs(S: Strokes, mask, extend=False, min_points=2) -> Strokes:
     """The pieces of ``S`` made of the maximal runs of True in the per-point ``mask``.
 
     A stroke that is all True is kept whole (closed or not). A loop with a False point is opened there
@@ -314,7 +314,7 @@ def _runs(S: Strokes, mask, extend=False, min_points=2) -> Strokes:
                    np.asarray(S.kind[stroke], object), np.asarray(S.hidden[stroke], bool), S.keep[take], S.size)
 
 
-def _densify(S: Strokes, step) -> Strokes:
+def densify_strokes(S: Strokes, step) -> Strokes:
     """Insert points so consecutive points are at most ``step`` px apart (attributes interpolated)."""
     n = len(S.points)
     if n < 2:
@@ -347,7 +347,7 @@ def arc_length(S: Strokes):
     return arc - np.repeat(arc[starts], S.counts[S.counts > 0])
 
 
-def _tangents(S: Strokes):
+def unit_tangents(S: Strokes):
     """(N, 2) unit tangent at each point (central differences, one-sided at stroke ends; 0 if undefined)."""
     n = len(S.points)
     if n == 0:
@@ -363,7 +363,7 @@ def _tangents(S: Strokes):
     return np.where(norm > 0, t / np.where(norm > 0, norm, 1), 0.0)
 
 
-def _tolerance(value, name, allow_none=True):
+def pixel_tolerance(value, name, allow_none=True):
     if value is None and allow_none:
         return None
     return nonnegative(value, name, "a number of pixels", " px")

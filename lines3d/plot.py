@@ -50,22 +50,21 @@ import time
 
 import numpy as np
 
-# the steps' names, from the modules that hold them (the underscored ones for lines3d.cli, lines3d.style
-# and the tests)
+# the steps' names, from the modules that hold them
 from .cleanup import (FOLD, JUNCTION_ANGLE, JUNCTION_MARGIN, REMNANT_LENGTH, drop_remnants, drop_short, drop_weak,
                       merge, simplify, trim_reversals)
-from .doubles import (DOUBLES_KINDS, LOOSE, PRIORITY, SELF_GAP, _first_alongside,  # noqa: F401
-                      dedupe, drop_doubles)
+from .doubles import DOUBLES_KINDS, LOOSE, PRIORITY, SELF_GAP, dedupe, drop_doubles, first_alongside
 from .errors import OptionError
 from .ordering import order, pen_up_travel
-from .pixel_strokes import (MERGED_KIND, WORLD, Strokes, _densify, _runs, _tolerance,  # noqa: F401
-                            arc_length, layer_keys)
+from .pixel_strokes import (MERGED_KIND, WORLD, Strokes, arc_length, densify_strokes, layer_keys, pixel_tolerance,
+                            stroke_runs)
 from .strokes import PEN_WIDTH
 
-__all__ = ["Strokes", "process", "dedupe", "drop_doubles", "merge", "drop_short", "drop_remnants", "drop_weak", "trim_reversals",
-           "simplify", "order", "stats", "pen_up_travel", "drawn_length", "arc_length", "layer_keys", "PRIORITY",
-           "DOUBLES_KINDS", "MERGED_KIND", "JUNCTION_MARGIN", "JUNCTION_ANGLE", "FOLD", "SHORT", "SELF_GAP", "LOOSE",
-           "WORLD", "PEN_WIDTH", "REMNANT_LENGTH"]
+__all__ = ["Strokes", "process", "dedupe", "drop_doubles", "merge", "drop_short", "drop_remnants", "drop_weak",
+           "trim_reversals", "simplify", "order", "stats", "pen_up_travel", "drawn_length", "arc_length", "layer_keys",
+           "PRIORITY", "DOUBLES_KINDS", "MERGED_KIND", "JUNCTION_MARGIN", "JUNCTION_ANGLE", "FOLD", "SHORT",
+           "SELF_GAP", "LOOSE", "WORLD", "PEN_WIDTH", "REMNANT_LENGTH", "densify_strokes", "stroke_runs",
+           "pixel_tolerance", "first_alongside"]
 
 #: Strokes shorter than this (px) count as "short" in :func:`stats`.
 SHORT = 2.0
@@ -122,7 +121,7 @@ def process(S: Strokes, *, dedupe_tolerance=1.0, priority=PRIORITY, merge_tolera
     """
     if not isinstance(S, Strokes):
         raise OptionError(f"process() needs Strokes (see Strokes.from_drawing), got {type(S).__name__}")
-    opts = {n: _tolerance(v, n) for n, v in (("dedupe_tolerance", dedupe_tolerance),
+    opts = {n: pixel_tolerance(v, n) for n, v in (("dedupe_tolerance", dedupe_tolerance),
                                              ("merge_tolerance", merge_tolerance), ("min_length", min_length),
                                              ("doubles_tolerance", doubles_tolerance),
                                              ("simplify_tolerance", simplify_tolerance),

@@ -699,7 +699,7 @@ def _factors(S, style: Style, depth_range):
 
 def _dash_split(S, pattern):
     """Cut strokes (page px) into the 'on' pieces of a dash pattern (tuple of px lengths)."""
-    from .plot import _densify, _runs, arc_length, simplify
+    from .plot import densify_strokes, stroke_runs, arc_length, simplify
 
     period = float(sum(pattern))
     if len(S) == 0 or period <= 0:
@@ -710,19 +710,19 @@ def _dash_split(S, pattern):
         raise OptionError(f"hidden.dash {','.join(_fmt(p) for p in pattern)} px would cut {total:.0f} px of "
                           f"hidden lines into more than {MAX_DASH_PIECES} dashes; use longer dashes or "
                           "dashes = \"svg\"")
-    D = _densify(S, step)
+    D = densify_strokes(S, step)
     arc = arc_length(D)
     bounds = np.cumsum(pattern)
     phase = np.searchsorted(bounds, np.mod(arc, period), side="right")
     on = phase % 2 == 0
     D = D.select(np.arange(len(D)))
     D.closed[:] = False
-    return simplify(_runs(D, on), 0.02)
+    return simplify(stroke_runs(D, on), 0.02)
 
 
 def _items(P, st: Style, ls: LineStyle, hidden, depth_range):
     """(points, closed, width, opacity) of the strokes P (page px), styled."""
-    from .plot import Strokes, _densify, simplify
+    from .plot import Strokes, densify_strokes, simplify
 
     if not st.varies or hidden:
         for pts, closed in zip(P.to_list(), P.closed):
@@ -736,7 +736,7 @@ def _items(P, st: Style, ls: LineStyle, hidden, depth_range):
             yield pts, bool(closed), ls.width * wi, min(1.0, ls.opacity * oi)
         return
     # along the stroke: quantize the factors into `levels` steps and cut where the step changes
-    D = _densify(P, 2.0 if st.taper <= 0 else min(2.0, st.taper / st.levels))
+    D = densify_strokes(P, 2.0 if st.taper <= 0 else min(2.0, st.taper / st.levels))
     fw, fo = _factors(D, st, depth_range)
     qw = np.clip(np.ceil(fw * st.levels - 1e-9), 1, st.levels)
     qo = np.clip(np.ceil(fo * st.levels - 1e-9), 1, st.levels)

@@ -184,7 +184,7 @@ def test_dedupe_keeps_crossings_and_distant_lines():
 def test_dedupe_grid_search_matches_brute_force():
     """The compiled grid search of dedupe: for each point, the nearest of its 4 nearest samples within
     the tolerance that runs alongside (parallel, not past an open end), as an all-pairs search finds it."""
-    from lines3d.plot import _first_alongside
+    from lines3d.plot import first_alongside
 
     rng = np.random.default_rng(5)
     p, n, tol, cos_max = 900, 700, 0.7, np.cos(np.radians(30))
@@ -203,7 +203,7 @@ def test_dedupe_grid_search_matches_brute_force():
             if d[i, j] <= tol and abs(TX[i] @ TP[j]) >= cos_max and not (is_open[j] and not -1e-9 <= along <= total[j]):
                 expect[i] = j
                 break
-    got = _first_alongside(X, TX, P, TP, arc, total, is_open, tol, cos_max)
+    got = first_alongside(X, TX, P, TP, arc, total, is_open, tol, cos_max)
     assert (expect >= 0).sum() > 50  # the case is not empty
     np.testing.assert_array_equal(got, expect)
 
@@ -429,7 +429,7 @@ def test_a_stroke_that_doubles_back_is_drawn_once():
 
 
 def _runs_by_stroke(S, mask, extend, min_points):
-    """Reference for plot._runs, one stroke at a time: (index array, closed) per piece."""
+    """Reference for plot.stroke_runs, one stroke at a time: (index array, closed) per piece."""
     out = []
     for i in range(len(S)):
         a, b = int(S.offsets[i]), int(S.offsets[i + 1])
@@ -463,7 +463,7 @@ def _runs_by_stroke(S, mask, extend, min_points):
 @pytest.mark.parametrize("extend", [False, True])
 @pytest.mark.parametrize("min_points", [1, 2, 3])
 def test_runs_match_a_stroke_by_stroke_reference(extend, min_points):
-    from lines3d.plot import _runs
+    from lines3d.plot import stroke_runs
 
     rng = np.random.default_rng(7 + min_points + 10 * extend)
     counts = rng.integers(0, 9, 300)
@@ -476,7 +476,7 @@ def test_runs_match_a_stroke_by_stroke_reference(extend, min_points):
                 np.zeros(300, bool), rng.random(offsets[-1]) < 0.5, (100, 100))
     mask = rng.random(offsets[-1]) < 0.7
     mask[offsets[5]:offsets[40]] = True  # whole strokes too
-    R = _runs(S, mask, extend=extend, min_points=min_points)
+    R = stroke_runs(S, mask, extend=extend, min_points=min_points)
     want = _runs_by_stroke(S, mask, extend, min_points)
     assert len(R) == len(want) > 50
     for p, (idx, was_closed) in enumerate(want):
