@@ -14,7 +14,7 @@ import numpy as np
 from .compiled import cleanup as _compiled
 from .errors import OptionError
 from . import grid2d
-from .pixel_strokes import MERGED_KIND, Strokes, densify_strokes, gather_pieces, pixel_tolerance
+from .pixel_strokes import MERGED_KIND, Strokes, densify_strokes, gather_pieces, length_rank, pixel_tolerance
 from .strokes import PEN_WIDTH
 
 #: A stroke is cut where another one ends on its middle (:func:`merge`) only this far (px) from its own
@@ -241,9 +241,7 @@ def drop_remnants(S: Strokes, tolerance=2 * PEN_WIDTH, max_length=REMNANT_LENGTH
         drop[np.flatnonzero(loops)[ext < tol]] = True
     D = densify_strokes(S, tol / 4)
     sid = D.stroke_ids()
-    # a stroke is covered only by better-ranked ones: longer, then earlier
-    rank = np.empty(len(S), np.int64)
-    rank[np.lexsort((np.arange(len(S)), -lengths))] = np.arange(len(S))
+    rank = length_rank(lengths)  # a stroke is covered only by better-ranked ones: longer, then earlier
     q = np.flatnonzero(short[sid] & ~drop[sid])
     if len(q):
         g = grid2d.build(D.points, min_cell=tol)
@@ -254,7 +252,7 @@ def drop_remnants(S: Strokes, tolerance=2 * PEN_WIDTH, max_length=REMNANT_LENGTH
         by = (near >= 0) & (sid[j] != mine) & (rank[sid[j]] < rank[mine]) & (S.hidden[sid[j]] == S.hidden[mine])
         covered = np.ones(len(S), bool)
         np.logical_and.at(covered, sid[q], by.any(axis=1))
-        drop |= short & covered & np.isin(np.arange(len(S)), sid[q])
+        drop |= short & covered  # every short stroke not already dropped had queries
     return S.select(~drop) if drop.any() else S
 
 

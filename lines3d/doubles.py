@@ -13,7 +13,8 @@ import numpy as np
 
 from .compiled import doubles as _compiled
 from .errors import OptionError
-from .pixel_strokes import Strokes, densify_strokes, stroke_runs, unit_tangents, pixel_tolerance, arc_length
+from .pixel_strokes import (Strokes, arc_length, densify_strokes, length_rank, pixel_tolerance, stroke_runs,
+                            unit_tangents)
 
 #: Which kind keeps a line that several kinds draw: earlier in this tuple wins. Kinds not listed
 #: come after, in the order they appear.
@@ -176,9 +177,7 @@ def drop_doubles(S: Strokes, tolerance=1.0, max_angle=30.0, kinds=DOUBLES_KINDS)
     layer = np.unique(np.c_[M.hidden.astype(np.int64), np.unique(M.kind, return_inverse=True)[1].reshape(-1)],
                       axis=0, return_inverse=True)[1].reshape(-1)
     lengths = M.lengths()
-    # rank: longer strokes first, then earlier ones; a point is doubled only by a better-ranked stroke
-    rank = np.empty(len(M), np.int64)
-    rank[np.lexsort((np.arange(len(M)), -lengths))] = np.arange(len(M))
+    rank = length_rank(lengths)  # a point is doubled only by a better-ranked stroke
     L = _Samples.of(densify_strokes(M, tol / 2))
     D = L.strokes
     sid = D.stroke_ids()

@@ -369,6 +369,14 @@ def pixel_tolerance(value, name, allow_none=True):
     return nonnegative(value, name, "a number of pixels", " px")
 
 
+def length_rank(lengths):
+    """(P,) int64: each stroke's place when longer strokes come first, earlier ones first among equal
+    lengths (``lengths`` (P,)); the steps that keep one of two strokes keep the better-ranked."""
+    rank = np.empty(len(lengths), np.int64)
+    rank[np.lexsort((np.arange(len(lengths)), -np.asarray(lengths)))] = np.arange(len(lengths))
+    return rank
+
+
 def layer_keys(S: Strokes):
     """Layers of ``S`` in drawing order: (hidden, kind) pairs, hidden layers first (they lie below),
     kinds in order of first appearance."""
